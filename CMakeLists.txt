@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.25)
+project(motionmill VERSION 0.1.0 LANGUAGES C CXX)
+
+# Options, printed below so a build log says what was selected.
+option(MOTIONMILL_NATIVE "Compile for the build machine's SIMD (-march=native)" ON)
+option(MOTIONMILL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(MOTIONMILL_BUILD_BENCH "Build the Google Benchmark executables" ON)
+option(MOTIONMILL_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(MOTIONMILL_WERROR "Treat warnings as errors" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+if(MOTIONMILL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(MOTIONMILL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+# One place for warnings; every target links it PRIVATE.
+add_library(motionmill_warnings INTERFACE)
+target_compile_options(motionmill_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       $<$<BOOL:${MOTIONMILL_WERROR}>:-Werror>
+                       # GCC 12 reports false -Wrestrict on `"lit" + std::string` at -O3 (GCC PR 105329).
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+
+add_library(motionmill_arch INTERFACE)
+# No FMA contraction: a frame must give the same bits whichever SIMD lane or scalar tail
+# computes it, so results never depend on shard boundaries or thread count.
+target_compile_options(motionmill_arch INTERFACE -ffp-contract=off)
+if(MOTIONMILL_NATIVE)
+  target_compile_options(motionmill_arch INTERFACE -march=native)
+endif()
+
+# Source root on the include path: #include "engine/math/so3.h".
+set(MOTIONMILL_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+set(MOTIONMILL_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_subdirectory(engine)
+add_subdirectory(io)
+add_subdirectory(tools)
+if(MOTIONMILL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(MOTIONMILL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+message(STATUS "motionmill ${PROJECT_VERSION}: build=${CMAKE_BUILD_TYPE} native=${MOTIONMILL_NATIVE} "
+               "tests=${MOTIONMILL_BUILD_TESTS} bench=${MOTIONMILL_BUILD_BENCH} fuzz=${MOTIONMILL_BUILD_FUZZ} "
+               "werror=${MOTIONMILL_WERROR}")

@@ -1,0 +1,9 @@
+# Google Benchmark executables; build Release (the release preset) before trusting figures.
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${bench_sources})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE motionmill::io benchmark::benchmark motionmill_warnings)
+  target_include_directories(${name} PRIVATE ${MOTIONMILL_SOURCE_ROOT})
+  target_compile_definitions(${name} PRIVATE MOTIONMILL_SOURCE_DIR="${MOTIONMILL_SOURCE_ROOT}")
+endforeach()

@@ -1,0 +1,66 @@
+#include "io/common/text_file.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <system_error>
+
+namespace motionmill::io {
+
+namespace {
+Status io_error(const std::string& path, const std::string& what) {
+  ErrorContext ctx;
+  ctx.file = path;
+  return Status(ErrorCode::kIo, what, std::move(ctx));
+}
+}  // namespace
+
+Result<std::string> read_file(const std::string& path, size_t max_bytes) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return io_error(path, "is a directory, expected a file");
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return io_error(path, std::string("cannot open: ") + std::strerror(errno));
+  std::string data;
+  if (std::fseek(f, 0, SEEK_END) == 0) {
+    const long size = std::ftell(f);
+    if (size > 0 && static_cast<size_t>(size) > max_bytes) {
+      std::fclose(f);
+      return io_error(path, "file is " + std::to_string(size) + " bytes, larger than the limit of " +
+                                std::to_string(max_bytes));
+    }
+    if (size > 0) data.reserve(static_cast<size_t>(size));
+    std::fseek(f, 0, SEEK_SET);
+  }
+  char buf[1 << 16];
+  size_t got;
+  while ((got = std::fread(buf, 1, sizeof buf, f)) > 0) {
+    if (data.size() + got > max_bytes) {
+      std::fclose(f);
+      return io_error(path, "file is larger than the limit of " + std::to_string(max_bytes) + " bytes");
+    }
+    data.append(buf, got);
+  }
+  const bool failed = std::ferror(f) != 0;
+  std::fclose(f);
+  if (failed) return io_error(path, "read failed");
+  return data;
+}
+
+Status write_file_atomic(const std::string& path, std::string_view contents) {
+  const std::string tmp = path + ".partial";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) return io_error(tmp, std::string("cannot create: ") + std::strerror(errno));
+  const bool wrote = std::fwrite(contents.data(), 1, contents.size(), f) == contents.size();
+  const bool closed = std::fclose(f) == 0;
+  if (!wrote || !closed) {
+    std::remove(tmp.c_str());
+    return io_error(tmp, "write failed (disk full?)");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return io_error(path, "cannot rename into place: " + ec.message());
+  return {};
+}
+
+}  // namespace motionmill::io

@@ -1,0 +1,168 @@
+#include "engine/skeleton/skeleton.h"
+
+#include <gtest/gtest.h>
+
+#include "engine/skeleton/measure.h"
+#include "tests/common/test_util.h"
+
+namespace motionmill {
+namespace {
+
+SkeletonDesc small_humanoid() {
+  // Y-up: hips at 1.0, legs straight down to the floor, spine up, arms out (T-pose).
+  SkeletonDesc d;
+  d.name = "small";
+  d.joints = {
+      {"Hips", "", Vec3(0, 1.0, 0), {}},
+      {"LeftUpLeg", "Hips", Vec3(0.1, 0, 0), {}},
+      {"LeftLeg", "LeftUpLeg", Vec3(0, -0.5, 0), {}},
+      {"LeftFoot", "LeftLeg", Vec3(0, -0.45, 0), Vec3(0, -0.05, 0.1)},
+      {"RightUpLeg", "Hips", Vec3(-0.1, 0, 0), {}},
+      {"RightLeg", "RightUpLeg", Vec3(0, -0.5, 0), {}},
+      {"RightFoot", "RightLeg", Vec3(0, -0.45, 0), Vec3(0, -0.05, 0.1)},
+      {"Spine", "Hips", Vec3(0, 0.3, 0), {}},
+      {"Head", "Spine", Vec3(0, 0.4, 0), Vec3(0, 0.2, 0)},
+      {"LeftArm", "Spine", Vec3(0.2, 0.2, 0), {}},
+      {"LeftHand", "LeftArm", Vec3(0.5, 0, 0), {}},
+      {"RightArm", "Spine", Vec3(-0.2, 0.2, 0), {}},
+      {"RightHand", "RightArm", Vec3(-0.5, 0, 0), {}},
+  };
+  return d;
+}
+
+TEST(Skeleton, BuildsAndAnswersTopologyQueries) {
+  Result<Skeleton> s = build_skeleton(small_humanoid());
+  ASSERT_TRUE(s.ok()) << s.status().to_string();
+  EXPECT_EQ(s->num_joints(), 13);
+  EXPECT_EQ(s->parent(0), kNoParent);
+  EXPECT_EQ(s->parent(2), 1);
+  ASSERT_EQ(s->children(0).size(), 3u);
+  EXPECT_EQ(s->children(0)[0], 1);
+  EXPECT_EQ(s->children(0)[2], 7);
+  EXPECT_EQ(s->find("Head"), 8);
+  EXPECT_FALSE(s->find("Tail").has_value());
+  EXPECT_EQ(s->leaves(), (std::vector<JointIndex>{3, 6, 8, 10, 12}));
+  EXPECT_EQ(s->chain_to(3), (std::vector<JointIndex>{0, 1, 2, 3}));
+  EXPECT_TRUE(s->is_ancestor_or_self(0, 12));
+  EXPECT_TRUE(s->is_ancestor_or_self(7, 10));
+  EXPECT_FALSE(s->is_ancestor_or_self(1, 10));
+}
+
+TEST(Skeleton, MeasuresHeightLegLengthAndUpAxis) {
+  Result<Skeleton> s = build_skeleton(small_humanoid());
+  ASSERT_TRUE(s.ok());
+  // Lowest point: foot end site at 1.0 - 0.5 - 0.45 - 0.05 = 0; highest: head top 1.9.
+  EXPECT_NEAR(skeleton_height(*s), 1.9, 1e-12);
+  EXPECT_NEAR(leg_length(*s), 1.0, 1e-12);
+  EXPECT_EQ(pelvis_joint(*s), 0);
+  const UpAxisGuess up = guess_up_axis(*s);
+  EXPECT_TRUE(up.confident);
+  EXPECT_EQ(up.axis, Axis::kY);
+  EXPECT_EQ(up.sign, 1);
+}
+
+TEST(Skeleton, GuessesZUp) {
+  SkeletonDesc d = small_humanoid();
+  for (JointDesc& j : d.joints) {  // rotate +90 deg about x: y -> z
+    j.offset = Vec3(j.offset.x(), -j.offset.z(), j.offset.y());
+    if (j.end_site) j.end_site = Vec3(j.end_site->x(), -j.end_site->z(), j.end_site->y());
+  }
+  Result<Skeleton> s = build_skeleton(d);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(guess_up_axis(*s).axis, Axis::kZ);
+  EXPECT_EQ(guess_up_axis(*s).sign, 1);
+}
+
+struct BadCase {
+  const char* what;
+  SkeletonDesc desc;
+  const char* message;
+  const char* joint;
+};
+
+std::vector<BadCase> bad_cases() {
+  std::vector<BadCase> cases;
+  cases.push_back({"empty", {}, "no joints", ""});
+  {
+    SkeletonDesc d = small_humanoid();
+    d.joints[4].name = "LeftUpLeg";
+    cases.push_back({"duplicate", d, "duplicate joint name", "LeftUpLeg"});
+  }
+  {
+    SkeletonDesc d = small_humanoid();
+    d.joints[3].name = "";
+    cases.push_back({"empty name", d, "joint 3 has an empty name", ""});
+  }
+  {
+    SkeletonDesc d = small_humanoid();
+    d.joints[2].parent = "Knee";
+    cases.push_back({"missing parent", d, "parent \"Knee\" does not exist", "LeftLeg"});
+  }
+  {
+    SkeletonDesc d = small_humanoid();
+    d.joints[2].parent = "Head";
+    cases.push_back({"parent after child", d, "listed after its child", "LeftLeg"});
+  }
+  {
+    SkeletonDesc d = small_humanoid();
+    d.joints[1].parent = "LeftLeg";  // LeftUpLeg <- LeftLeg <- LeftUpLeg
+    cases.push_back({"cycle", d, "cycle", "LeftUpLeg"});
+  }
+  {
+    SkeletonDesc d = small_humanoid();
+    d.joints[5].parent = "RightLeg";
+    cases.push_back({"self parent", d, "its own parent", "RightLeg"});
+  }
+  {
+    SkeletonDesc d = small_humanoid();
+    d.joints[7].parent = "";
+    cases.push_back({"second root", d, "a second root", "Spine"});
+  }
+  {
+    SkeletonDesc d = small_humanoid();
+    d.joints[9].offset.y() = std::numeric_limits<double>::quiet_NaN();
+    cases.push_back({"nan offset", d, "offset is not finite", "LeftArm"});
+  }
+  {
+    SkeletonDesc d = small_humanoid();
+    d.joints[8].end_site = Vec3(0, std::numeric_limits<double>::infinity(), 0);
+    cases.push_back({"inf end site", d, "end site offset is not finite", "Head"});
+  }
+  return cases;
+}
+
+TEST(Skeleton, BuilderRejectsEachBadStructureWithItsMessage) {
+  for (const BadCase& c : bad_cases()) {
+    Result<Skeleton> s = build_skeleton(c.desc);
+    ASSERT_FALSE(s.ok()) << c.what;
+    EXPECT_EQ(s.status().code(), ErrorCode::kBadStructure) << c.what;
+    EXPECT_NE(s.status().message().find(c.message), std::string::npos)
+        << c.what << ": " << s.status().to_string();
+    EXPECT_EQ(s.status().context().joint, c.joint) << c.what;
+  }
+}
+
+TEST(Skeleton, ErrorPrintsJointName) {
+  SkeletonDesc d = small_humanoid();
+  d.joints[2].parent = "Knee";
+  Status st = build_skeleton(d).status();
+  EXPECT_EQ(st.to_string(), "error: joint \"LeftLeg\": parent \"Knee\" does not exist");
+  EXPECT_EQ(std::move(st).with_file("a.toml").to_string(),
+            "a.toml: error: joint \"LeftLeg\": parent \"Knee\" does not exist");
+}
+
+TEST(Skeleton, DescRoundTrip) {
+  Result<Skeleton> s = build_skeleton(small_humanoid());
+  ASSERT_TRUE(s.ok());
+  Result<Skeleton> again = build_skeleton(s->to_desc());
+  ASSERT_TRUE(again.ok());
+  for (JointIndex j = 0; j < s->num_joints(); ++j) {
+    EXPECT_EQ(again->joint_name(j), s->joint_name(j));
+    EXPECT_EQ(again->parent(j), s->parent(j));
+    EXPECT_EQ(again->offset(j), s->offset(j));
+    EXPECT_EQ(again->end_site(j), s->end_site(j));
+  }
+}
+
+}  // namespace
+}  // namespace motionmill

@@ -1,0 +1,19 @@
+// motionmill: retarget motion capture onto other bodies at dataset scale.
+#include <iostream>
+
+#include "tools/motionmill/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"motionmill " MOTIONMILL_VERSION " - motion retargeting at dataset scale"};
+  app.set_version_flag("--version", "motionmill " MOTIONMILL_VERSION);
+  app.require_subcommand(1);
+  motionmill::cli::ExitCode exit_code;
+  motionmill::cli::add_demo_command(app, exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  return exit_code.value;
+}

@@ -1,7 +1,11 @@
 # motionmill::io — file formats (BVH, positions, HDF5 archive, TOML configs) -> engine types.
-add_library(motionmill_io STATIC
-  common/text_file.cpp
-)
+set(io_modules common bvh positions hdf5 config)
+set(io_sources "")
+foreach(module ${io_modules})
+  file(GLOB module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  list(APPEND io_sources ${module_sources})
+endforeach()
+add_library(motionmill_io STATIC ${io_sources})
 add_library(motionmill::io ALIAS motionmill_io)
 target_include_directories(motionmill_io PUBLIC ${MOTIONMILL_SOURCE_ROOT} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(motionmill_io PUBLIC motionmill::engine ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus

@@ -57,6 +57,9 @@ endif()
 if(MOTIONMILL_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+if(MOTIONMILL_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 
 message(STATUS "motionmill ${PROJECT_VERSION}: build=${CMAKE_BUILD_TYPE} native=${MOTIONMILL_NATIVE} "
                "tests=${MOTIONMILL_BUILD_TESTS} bench=${MOTIONMILL_BUILD_BENCH} fuzz=${MOTIONMILL_BUILD_FUZZ} "

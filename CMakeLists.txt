@@ -33,7 +33,10 @@ add_library(motionmill_warnings INTERFACE)
 target_compile_options(motionmill_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                        $<$<BOOL:${MOTIONMILL_WERROR}>:-Werror>
                        # GCC 12 reports false -Wrestrict on `"lit" + std::string` at -O3 (GCC PR 105329).
-                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
+                       # GCC 12 + AVX-512 warns falsely inside its own intrinsics headers when
+                       # Eigen reduces dynamic vectors (GCC PR 105593).
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 
 add_library(motionmill_arch INTERFACE)
 # No FMA contraction: a frame must give the same bits whichever SIMD lane or scalar tail

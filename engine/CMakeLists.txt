@@ -1,6 +1,6 @@
 # motionmill::engine — pure computation (Eigen, oneTBB). No file formats, no HDF5, no CLI.
 # Each module folder holds one purpose; its .cpp files are picked up here.
-set(engine_modules core math skeleton motion kinematics recover rig retarget constraints solver
+set(engine_modules core math skeleton motion kinematics recover rig retarget constraints solver pipeline
     metrics scheduler)
 set(engine_sources "")
 foreach(module ${engine_modules})

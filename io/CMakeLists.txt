@@ -1,5 +1,5 @@
 # motionmill::io — file formats (BVH, positions, HDF5 archive, TOML configs) -> engine types.
-set(io_modules common bvh positions hdf5 config)
+set(io_modules common bvh positions hdf5 config library)
 set(io_sources "")
 foreach(module ${io_modules})
   file(GLOB module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)

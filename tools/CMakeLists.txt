@@ -1,8 +1,6 @@
-# The motionmill CLI: main.cpp is thin; each subcommand lives in its own file.
-add_executable(motionmill
-  motionmill/main.cpp
-  motionmill/cmd_demo.cpp
-)
+# The motionmill CLI: main.cpp is thin; each subcommand lives in its own cmd_*.cpp.
+file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motionmill/*.cpp)
+add_executable(motionmill ${cli_sources})
 target_link_libraries(motionmill PRIVATE motionmill::io CLI11::CLI11 motionmill_warnings)
 target_compile_definitions(motionmill PRIVATE
   MOTIONMILL_VERSION="${PROJECT_VERSION}"

@@ -83,9 +83,11 @@ UpAxisGuess guess_up_axis(const Skeleton& s) {
   for (size_t a = 0; a < tips.size(); ++a) {
     for (size_t b = a + 1; b < tips.size(); ++b) {
       if (tips[a].branch == tips[b].branch) continue;
+      // Legs are long and nearly parallel; CMU's splayed legs still have cos ~0.67. Weighting
+      // by the cosine keeps a long arm-and-leg pair from beating the two legs.
       const double cosine = tips[a].dir.dot(tips[b].dir) / (tips[a].length * tips[b].length);
-      const double score = tips[a].length + tips[b].length;
-      if (cosine > 0.7 && score > best) {
+      const double score = (tips[a].length + tips[b].length) * cosine;
+      if (cosine > 0.5 && score > best) {
         best = score;
         down = tips[a].dir / tips[a].length + tips[b].dir / tips[b].length;
       }

@@ -1,42 +1,65 @@
-// `motionmill demo`: the embedded default job. For now: FK of a built-in 3-joint arm.
-#include <cmath>
+// `motionmill demo`: the embedded default job (configs/jobs/demo.toml on clips shipped in
+// tests/data), written to a temporary archive (or -o), with its summary.
+#include <unistd.h>
+
+#include <filesystem>
 #include <iostream>
 
-#include "engine/kinematics/fk.h"
-#include "engine/math/so3.h"
+#include "io/config/job_config.h"
+#include "io/hdf5/archive_summary.h"
 #include "tools/motionmill/commands.h"
+#include "tools/motionmill/execute_run.h"
+#include "tools/motionmill/run_support.h"
 
 namespace motionmill::cli {
 
 namespace {
-int run_demo() {
-  SkeletonDesc desc;
-  desc.name = "arm";
-  desc.joints = {{"shoulder", "", Vec3(0, 1.5, 0), {}},
-                 {"elbow", "shoulder", Vec3(0.3, 0, 0), {}},
-                 {"wrist", "elbow", Vec3(0.25, 0, 0), {}}};
-  Result<Skeleton> skeleton = build_skeleton(desc);
-  if (!skeleton) {
-    std::cerr << skeleton.status().to_string() << "\n";
+
+struct DemoArgs {
+  std::string output;
+  int threads = 0;
+};
+
+int run_demo(const DemoArgs& a) {
+  const std::string job_path = std::string(MOTIONMILL_DATA_DIR) + "/configs/jobs/demo.toml";
+  Result<io::JobSpec> job = io::load_job(job_path);
+  if (!job.ok()) {
+    print_error(job.status());
     return 2;
   }
-  Motion motion = make_rest_motion(*skeleton, 5, 30.0);
-  for (long long f = 0; f < motion.num_frames(); ++f) {
-    motion.rotation(f, 1) = so3_exp(Vec3(0, 0, 0.25 * static_cast<double>(f)));
+  Result<io::PreparedJob> prepared = io::prepare_job(*job);
+  if (!prepared.ok()) {
+    print_error(prepared.status());
+    return 2;
   }
-  const Poses poses = compute_poses(*skeleton, motion);
-  std::cout << "motionmill demo: forward kinematics of a built-in 3-joint arm\n";
-  for (long long f = 0; f < motion.num_frames(); ++f) {
-    const Vec3& w = poses.position(f, 2);
-    std::cout << "  frame " << f << ": wrist at (" << w.x() << ", " << w.y() << ", " << w.z() << ")\n";
+  std::string output = a.output;
+  if (output.empty()) {
+    const auto dir = std::filesystem::temp_directory_path() / ("motionmill-demo-" + std::to_string(getpid()));
+    output = (dir / "demo.h5").string();
   }
-  return 0;
+  std::cerr << "motionmill demo: " << job_path << " (" << job->source.files.size() << " clips) -> " << output << "\n";
+  RunRequest request;
+  request.job = std::move(prepared).value();
+  request.job.archive.overwrite = true;
+  request.files = job->source.files;
+  request.archive_path = output;
+  request.run.threads = a.threads;
+  const int rc = execute_run(request);
+  if (rc != 2) {
+    Result<std::string> summary = io::summarize_archive(output);
+    if (summary.ok()) std::cout << *summary;
+  }
+  return rc;
 }
+
 }  // namespace
 
 void add_demo_command(CLI::App& app, ExitCode& exit_code) {
+  auto a = std::make_shared<DemoArgs>();
   CLI::App* cmd = app.add_subcommand("demo", "Run the embedded default job (no arguments needed)");
-  cmd->callback([&exit_code] { exit_code.value = run_demo(); });
+  cmd->add_option("-o,--output", a->output, "Archive to write (default: a temporary file)");
+  cmd->add_option("--threads", a->threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  cmd->callback([a, &exit_code] { exit_code.value = run_demo(*a); });
 }
 
 }  // namespace motionmill::cli

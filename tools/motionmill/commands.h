@@ -10,6 +10,11 @@ struct ExitCode {
   int value = 0;
 };
 
+void add_run_command(CLI::App& app, ExitCode& exit_code);
+void add_retarget_command(CLI::App& app, ExitCode& exit_code);
+void add_inspect_command(CLI::App& app, ExitCode& exit_code);
+void add_export_command(CLI::App& app, ExitCode& exit_code);
+void add_merge_command(CLI::App& app, ExitCode& exit_code);
 void add_demo_command(CLI::App& app, ExitCode& exit_code);
 
 }  // namespace motionmill::cli

@@ -8,6 +8,11 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "motionmill " MOTIONMILL_VERSION);
   app.require_subcommand(1);
   motionmill::cli::ExitCode exit_code;
+  motionmill::cli::add_run_command(app, exit_code);
+  motionmill::cli::add_retarget_command(app, exit_code);
+  motionmill::cli::add_inspect_command(app, exit_code);
+  motionmill::cli::add_export_command(app, exit_code);
+  motionmill::cli::add_merge_command(app, exit_code);
   motionmill::cli::add_demo_command(app, exit_code);
   try {
     app.parse(argc, argv);

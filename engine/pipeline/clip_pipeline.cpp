@@ -1,0 +1,342 @@
+#include "engine/pipeline/clip_pipeline.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/constraints/clip_constraints.h"
+#include "engine/kinematics/fk.h"
+#include "engine/metrics/constraint_metrics.h"
+#include "engine/metrics/retarget_metrics.h"
+#include "engine/retarget/transfer.h"
+#include "engine/rig/mapping.h"
+#include "engine/skeleton/measure.h"
+#include "engine/solver/refine_clip.h"
+#include "engine/solver/solve_frame.h"
+
+namespace motionmill {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Runs fn(FrameRange) over [0, frames) in blocks of `grain`; the first error wins
+// (by block order, so the reported error does not depend on scheduling).
+template <class Fn>
+Status for_frame_blocks(long long frames, long long grain, Fn&& fn) {
+  if (frames <= 0) return {};
+  const long long blocks = (frames + grain - 1) / grain;
+  std::vector<Status> statuses(static_cast<size_t>(blocks));
+  tbb::parallel_for(tbb::blocked_range<long long>(0, blocks, 1), [&](const tbb::blocked_range<long long>& r) {
+    for (long long b = r.begin(); b != r.end(); ++b) {
+      const long long first = b * grain;
+      statuses[static_cast<size_t>(b)] = fn(FrameRange{first, std::min(grain, frames - first)});
+    }
+  });
+  for (Status& s : statuses) {
+    if (!s.ok()) return std::move(s);
+  }
+  return {};
+}
+
+Result<Poses> parallel_poses(const Skeleton& skeleton, const Motion& motion, long long grain) {
+  Poses poses;
+  poses.num_joints = skeleton.num_joints();
+  const auto j = static_cast<size_t>(skeleton.num_joints());
+  poses.global_rotations.resize(static_cast<size_t>(motion.num_frames()) * j);
+  poses.positions.resize(poses.global_rotations.size());
+  Status st = for_frame_blocks(motion.num_frames(), grain, [&](FrameRange r) {
+    const size_t o = static_cast<size_t>(r.first) * j, n = static_cast<size_t>(r.count) * j;
+    return forward_kinematics_batched(skeleton, motion, r, std::span<Quat>(poses.global_rotations).subspan(o, n),
+                                      std::span<Vec3>(poses.positions).subspan(o, n));
+  });
+  if (!st.ok()) return st;
+  return poses;
+}
+
+// A fingerprint of a skeleton: plans are shared by clips whose skeletons are identical.
+bool same_skeleton(const Skeleton& a, const Skeleton& b) {
+  if (a.num_joints() != b.num_joints()) return false;
+  for (JointIndex j = 0; j < a.num_joints(); ++j) {
+    if (a.joint_name(j) != b.joint_name(j) || a.parent(j) != b.parent(j) || a.offset(j) != b.offset(j))
+      return false;
+  }
+  return true;
+}
+
+bool clip_matches(const std::string& pattern, const std::string& name) {
+  return pattern == "*" || pattern == name;
+}
+
+// Target joint by its own name, else by canonical key through the target's rig/names.
+Result<JointIndex> resolve_target_joint(const Skeleton& target, const Rig* target_rig, const std::string& name) {
+  if (auto j = target.find(name)) return *j;
+  if (target_rig) {
+    for (const auto& [key, joint] : target_rig->map) {
+      if (key == name) {
+        if (auto j = target.find(joint)) return *j;
+      }
+    }
+  }
+  std::vector<std::string> candidates(target.names().begin(), target.names().end());
+  if (target_rig)
+    for (const auto& entry : target_rig->map) candidates.push_back(entry.first);
+  const std::vector<std::string> close = closest_names(name, candidates);
+  std::string msg = "no joint or canonical key \"" + name + "\" in the target skeleton";
+  if (!close.empty()) {
+    msg += " (closest:";
+    for (size_t i = 0; i < close.size(); ++i) msg += (i ? ", " : " ") + close[i];
+    msg += ")";
+  }
+  return error(ErrorCode::kNotFound, msg);
+}
+
+void add_constraint_metrics(const ConstraintMetrics& m, std::vector<std::pair<std::string, double>>& out) {
+  out.emplace_back("constraint_max_residual", m.max_residual);
+  for (const auto& [type, value] : m.max_residual_by_type) out.emplace_back("constraint_max_residual_" + type, value);
+  out.emplace_back("solve_mean_deviation_deg", m.mean_deviation_deg);
+  out.emplace_back("solve_max_deviation_deg", m.max_deviation_deg);
+  out.emplace_back("foot_skate_before", m.foot_skate_before);
+  out.emplace_back("foot_skate_after", m.foot_skate_after);
+  out.emplace_back("max_floor_penetration", m.max_floor_penetration);
+  out.emplace_back("jitter_ratio", m.jitter_ratio);
+  out.emplace_back("solver_mean_iterations", m.mean_iterations);
+  out.emplace_back("solver_max_iterations", static_cast<double>(m.max_iterations));
+  out.emplace_back("solver_non_converged_frames", static_cast<double>(m.non_converged_frames));
+  out.emplace_back("constrained_frames", static_cast<double>(m.constrained_frames));
+}
+
+// What each constraint enforced: its span and the per-frame residual over the span.
+void add_constraint_summaries(const Skeleton& target, const ClipConstraints& cc, std::span<const SolveReport> reports,
+                              const Poses& refined, std::vector<ConstraintSummary>& out) {
+  (void)reports;
+  const std::span<const Constraint> list = cc.constraints();
+  for (size_t i = 0; i < list.size(); ++i) {
+    const Constraint& c = list[i];
+    ConstraintSummary s;
+    s.type = constraint_type_name(c.type);
+    for (JointIndex j : c.joints) s.joints.push_back(target.joint_name(j));
+    s.first = c.first;
+    s.last = c.last;
+    s.weight = c.weight;
+    s.detected = c.detected;
+    std::vector<float> residual;
+    residual.reserve(static_cast<size_t>(c.last - c.first + 1));
+    double worst = 0;
+    for (long long f = c.first; f <= c.last && f < cc.num_frames(); ++f) {
+      double r = 0;
+      for (const FrameTerm& t : cc.terms(f)) {
+        if (t.constraint != static_cast<int>(i)) continue;
+        const Vec3& x = refined.position(f, t.joint);
+        const double e = t.kind == TermKind::kPoint ? (x - t.target).norm()
+                                                    : std::max(0.0, t.level - t.normal.dot(x));
+        r = std::max(r, e);
+      }
+      worst = std::max(worst, r);
+      residual.push_back(static_cast<float>(r));
+    }
+    s.attrs.emplace_back("max_residual", worst);
+    s.series.emplace_back("residual", std::move(residual));
+    out.push_back(std::move(s));
+  }
+}
+
+}  // namespace
+
+RetargetPipeline::RetargetPipeline(PipelineOptions options) : options_(std::move(options)) {}
+
+Result<const RetargetPipeline::PlanEntry*> RetargetPipeline::plan_for(const Skeleton& reference,
+                                                                      const Motion& motion) const {
+  const bool per_clip = options_.retarget.reference_neutral_first_frame;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!per_clip) {
+    for (const auto& e : plans_) {
+      if (same_skeleton(e->reference, reference)) return e.get();
+    }
+  }
+  auto entry = std::make_unique<PlanEntry>();
+  entry->reference = reference;
+  const Rig* source_rig = options_.source_rig ? &*options_.source_rig : nullptr;
+  const Rig* target_rig = nullptr;
+  if (options_.target.skeleton) {
+    entry->target = std::make_unique<Skeleton>(*options_.target.skeleton);
+    entry->target_name = options_.target.name;
+    target_rig = options_.target.rig ? &*options_.target.rig : nullptr;
+  } else {
+    const ScaleSpec spec = options_.target.scale.value_or(ScaleSpec{});
+    MOTIONMILL_ASSIGN_OR_RETURN(Skeleton scaled, scale_skeleton(entry->reference, source_rig, spec));
+    entry->target = std::make_unique<Skeleton>(std::move(scaled));
+    // One archive skeleton per distinct reference skeleton.
+    entry->target_name = options_.target.name;
+    size_t same_name = 0;
+    for (const auto& e : plans_) same_name += e->target_name.rfind(options_.target.name, 0) == 0;
+    if (same_name > 0) entry->target_name += "_" + std::to_string(same_name);
+    target_rig = source_rig;  // same names as the reference
+  }
+  MOTIONMILL_ASSIGN_OR_RETURN(JointMapping mapping,
+                              map_joints(entry->reference, source_rig, *entry->target, target_rig));
+  MOTIONMILL_ASSIGN_OR_RETURN(entry->plan, build_plan(entry->reference, *entry->target, std::move(mapping),
+                                                       options_.retarget, &motion));
+  plans_.push_back(std::move(entry));
+  return plans_.back().get();
+}
+
+Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
+  ProcessedClip out;
+  out.task = clip.task;
+  out.source_sha256 = clip.source_sha256;
+  out.length_unit = clip.length_unit;
+  out.warnings = clip.warnings;
+  const long long frames = clip.motion.num_frames();
+  const long long grain = std::max<long long>(1, options_.frame_grain);
+  const auto fail = [&](Status st) { return std::move(st).with_clip(clip.task.name); };
+
+  MOTIONMILL_RETURN_IF_ERROR(validate_motion(clip.skeleton, clip.motion));
+
+  auto t0 = Clock::now();
+  Result<Poses> reference_poses = parallel_poses(clip.skeleton, clip.motion, grain);
+  if (!reference_poses.ok()) return fail(std::move(reference_poses).take_status());
+  out.seconds.reference_fk = seconds_since(t0);
+
+  Result<const PlanEntry*> entry_or = plan_for(clip.skeleton, clip.motion);
+  if (!entry_or.ok()) return fail(std::move(entry_or).take_status());
+  const PlanEntry& entry = **entry_or;
+  const RetargetPlan& plan = entry.plan;
+  const Skeleton& target = *entry.target;
+  const Rig* target_rig = options_.target.skeleton ? (options_.target.rig ? &*options_.target.rig : nullptr)
+                                                   : (options_.source_rig ? &*options_.source_rig : nullptr);
+  out.target = entry.target.get();
+  out.skeleton_name = entry.target_name;
+
+  // Transfer.
+  t0 = Clock::now();
+  const ClipGround ground = estimate_ground(plan, clip.motion, *reference_poses);
+  out.motion = make_target_motion(plan, clip.motion);
+  Status st = for_frame_blocks(frames, grain, [&](FrameRange r) {
+    return transfer(plan, clip.motion, *reference_poses, ground, r, out.motion);
+  });
+  if (!st.ok()) return fail(std::move(st));
+  out.seconds.transfer = seconds_since(t0);
+
+  t0 = Clock::now();
+  Result<Poses> unconstrained = parallel_poses(target, out.motion, grain);
+  if (!unconstrained.ok()) return fail(std::move(unconstrained).take_status());
+  out.seconds.target_fk = seconds_since(t0);
+
+  // Constraints: explicit requests for this clip, then detected contacts.
+  t0 = Clock::now();
+  std::vector<Constraint> constraints;
+  for (const ConstraintRequest& req : options_.constraints) {
+    if (!clip_matches(req.clip, clip.task.name)) continue;
+    Constraint c;
+    c.type = req.type;
+    c.weight = req.weight;
+    c.meet_at_reference = req.meet_at_reference;
+    c.distance = req.distance;
+    c.point = req.point;
+    c.first = std::clamp<long long>(req.first, 0, std::max<long long>(0, frames - 1));
+    c.last = req.last < 0 ? frames - 1 : std::min(req.last, frames - 1);
+    for (const std::string& name : req.joints) {
+      Result<JointIndex> j = resolve_target_joint(target, target_rig, name);
+      if (!j.ok()) return fail(std::move(j).take_status());
+      c.joints.push_back(*j);
+    }
+    if (frames > 0 && req.first < frames) constraints.push_back(std::move(c));
+  }
+  const ContactRequest& cr = options_.contacts;
+  if (cr.feet || !cr.pairs.empty()) {
+    ContactDetectionOptions detect;
+    detect.feet = cr.feet;
+    detect.foot_height = cr.foot_height;
+    detect.foot_speed = cr.foot_speed;
+    detect.pair_distance = cr.pair_distance;
+    for (const auto& pair : cr.pairs) {
+      Result<JointIndex> a = resolve_target_joint(target, target_rig, pair[0]);
+      if (!a.ok()) return fail(std::move(a).take_status());
+      Result<JointIndex> b = resolve_target_joint(target, target_rig, pair[1]);
+      if (!b.ok()) return fail(std::move(b).take_status());
+      detect.pairs.push_back({*a, *b});
+    }
+    std::vector<JointIndex> feet;
+    for (const char* key : {"LeftFoot", "RightFoot", "LeftToes", "RightToes"}) {
+      Result<JointIndex> j = resolve_target_joint(target, target_rig, key);
+      if (j.ok()) feet.push_back(*j);
+    }
+    if (feet.empty()) feet = guess_foot_joints(target);
+    std::vector<Constraint> detected = detect_contacts(clip.skeleton, *reference_poses, clip.motion.fps,
+                                                       plan.mapping.reference_of_target, target, feet, detect);
+    for (Constraint& c : detected) constraints.push_back(std::move(c));
+  }
+  out.seconds.detect = seconds_since(t0);
+
+  std::vector<SolveReport> reports;
+  Poses final_poses;
+  if (!constraints.empty()) {
+    const Motion transfer_motion = out.motion;  // kept for the metrics (before vs after)
+    t0 = Clock::now();
+    const RootMap root_map = make_root_map(plan, ground);
+    std::vector<Vec3> mapped_reference(reference_poses->positions.size());
+    for (size_t i = 0; i < mapped_reference.size(); ++i) mapped_reference[i] = root_map.apply(reference_poses->positions[i]);
+    ConstraintContext ctx;
+    ctx.target = &target;
+    ctx.unconstrained_target = &*unconstrained;
+    ctx.reference = &*reference_poses;
+    ctx.reference_of_target = plan.mapping.reference_of_target;
+    ctx.reference_mapped_positions = mapped_reference;
+    ctx.floor_height = ground.reference_floor;
+    ctx.up_axis = target.up_axis();
+    ctx.blend_frames = options_.blend_frames;
+    ctx.fps = clip.motion.fps;
+    Result<ClipConstraints> clip_constraints = ClipConstraints::build(constraints, ctx);
+    if (!clip_constraints.ok()) return fail(std::move(clip_constraints).take_status());
+    reports.resize(static_cast<size_t>(frames));
+    st = for_frame_blocks(frames, grain, [&](FrameRange r) {
+      return refine_clip(target, *clip_constraints, options_.solver, r, out.motion,
+                         std::span<SolveReport>(reports));
+    });
+    if (!st.ok()) return fail(std::move(st));
+    out.seconds.solve = seconds_since(t0);
+
+    t0 = Clock::now();
+    Result<Poses> refined = parallel_poses(target, out.motion, grain);
+    if (!refined.ok()) return fail(std::move(refined).take_status());
+    ConstraintMetricsInput in;
+    in.target = &target;
+    in.constraints = &*clip_constraints;
+    in.transfer = &transfer_motion;
+    in.refined = &out.motion;
+    in.transfer_poses = &*unconstrained;
+    in.refined_poses = &*refined;
+    in.reports = reports;
+    Result<ConstraintMetrics> cm = measure_constraints(in);
+    if (!cm.ok()) return fail(std::move(cm).take_status());
+    add_constraint_metrics(*cm, out.metrics);
+    add_constraint_summaries(target, *clip_constraints, reports, *refined, out.constraints);
+    std::vector<float> iterations(static_cast<size_t>(frames));
+    for (size_t f = 0; f < iterations.size(); ++f) iterations[f] = static_cast<float>(reports[f].iterations);
+    out.metric_series.emplace_back("solver_iterations", std::move(iterations));
+    final_poses = std::move(refined).value();
+    out.seconds.metrics += seconds_since(t0);
+  } else {
+    final_poses = std::move(unconstrained).value();
+  }
+
+  t0 = Clock::now();
+  const RetargetMetrics rm = measure_retarget(plan, *reference_poses, out.motion, final_poses);
+  out.metrics.emplace_back("max_bone_length_error", rm.max_bone_length_error);
+  out.metrics.emplace_back("mean_direction_error_deg", rm.mean_direction_error_deg);
+  out.metrics.emplace_back("max_direction_error_deg", rm.max_direction_error_deg);
+  out.metrics.emplace_back("root_height_ratio", rm.root_height_ratio);
+  out.metrics.emplace_back("leg_ratio", plan.leg_ratio);
+  out.metrics.emplace_back("constraints", static_cast<double>(constraints.size()));
+  out.metric_series.emplace_back("max_direction_error_deg",
+                                 std::vector<float>(rm.max_direction_error_deg_per_frame.begin(),
+                                                    rm.max_direction_error_deg_per_frame.end()));
+  if (options_.positions) out.positions = std::move(final_poses.positions);
+  out.seconds.metrics += seconds_since(t0);
+  return out;
+}
+
+}  // namespace motionmill

@@ -1,0 +1,54 @@
+#pragma once
+// Algorithm 1 (DESIGN §1): joint rotations recovered from joint positions, in closed form.
+//
+// Input: a topology (names and parents; its offsets are ignored) and world positions of
+// every joint for F frames, frame-major (entry f * J + j, the topology's joint order).
+// The neutral pose is the rest pose of the result: offsets o_j = n_j - n_parent (the root's
+// offset is its neutral world position), so recovered rotations are relative to it.
+// Per frame, top-down, global rotations G_j:
+//   - two or more children: weighted Kabsch from the neutral child vectors to the posed
+//     child vectors (weights = neutral bone lengths);
+//   - one child: G_parent followed by the minimal swing taking G_parent * o_child to the
+//     posed bone (no invented twist);
+//   - a leaf: G_parent.
+// Local L_j = G_parent^-1 G_j; root translation = root position. FK of the result
+// reproduces rigid input exactly (to rounding). Bone lengths of non-rigid input (noisy
+// keypoints) are not enforced: the result is rigid with the neutral lengths and
+// `bone_length_variation` says how far the input was from that.
+//
+// Rejected (Status naming frame and joint): a position count that is not a multiple of J,
+// neutral_positions of a size other than J, a non-finite position (input or neutral),
+// fps not positive and finite, a zero-length neutral bone (two joints at one point; both
+// are named) unless RecoverOptions::allow_coincident_joints. Zero frames is valid (an
+// empty motion; offsets from the neutral when given, otherwise from the topology).
+
+#include <span>
+#include <vector>
+
+#include "engine/core/result.h"
+#include "engine/motion/motion.h"
+#include "engine/skeleton/skeleton.h"
+
+namespace motionmill {
+
+struct RecoverOptions {
+  // [J] world positions of the neutral pose; empty = the first frame.
+  std::span<const Vec3> neutral_positions;
+  // Accept zero-length neutral bones (e.g. CMU's LHipJoint at the Hips): such a bone
+  // carries no direction, so it gets weight 0 in its parent's fit, and a joint whose only
+  // child coincides with it inherits its parent's rotation.
+  bool allow_coincident_joints = false;
+};
+
+struct RecoveredMotion {
+  Skeleton skeleton;  // the topology with offsets from the neutral pose
+  Motion motion;      // local rotations and root translations (no joint translations)
+  // [J]: max over frames of |len_f - len_0| / len_0 of the bone ending at j (len_0 the
+  // neutral length); 0 for the root and for zero-length neutral bones.
+  std::vector<double> bone_length_variation;
+};
+
+Result<RecoveredMotion> recover_rotations(const SkeletonDesc& topology, std::span<const Vec3> positions,
+                                          double fps, const RecoverOptions& options = {});
+
+}  // namespace motionmill

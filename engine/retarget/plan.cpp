@@ -1,0 +1,160 @@
+#include "engine/retarget/plan.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/kinematics/fk.h"
+#include "engine/math/so3.h"
+#include "engine/skeleton/measure.h"
+
+namespace motionmill {
+
+namespace {
+
+Status invalid(std::string msg) { return error(ErrorCode::kInvalidArgument, std::move(msg)); }
+
+Vec3 up_vector(Axis a) { return Vec3::Unit(axis_index(a)); }
+
+}  // namespace
+
+Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& target, JointMapping mapping,
+                                const RetargetOptions& options, const Motion* reference_motion) {
+  const int num_ref = reference.num_joints(), num_tgt = target.num_joints();
+  if (num_ref == 0) return invalid("reference skeleton \"" + reference.name() + "\" has no joints");
+  if (num_tgt == 0) return invalid("target skeleton \"" + target.name() + "\" has no joints");
+  if (mapping.reference_of_target.size() != static_cast<size_t>(num_tgt) ||
+      mapping.canonical_of_target.size() != static_cast<size_t>(num_tgt))
+    return invalid("mapping: sizes " + std::to_string(mapping.reference_of_target.size()) + " / " +
+                   std::to_string(mapping.canonical_of_target.size()) + ", need " + std::to_string(num_tgt) +
+                   " (target joints)");
+  for (JointIndex k = 0; k < num_tgt; ++k) {
+    const JointIndex r = mapping.reference_of_target[static_cast<size_t>(k)];
+    if (r != kNoParent && (r < 0 || r >= num_ref))
+      return invalid("mapping: target joint \"" + target.joint_name(k) + "\" maps to reference joint " +
+                     std::to_string(r) + ", reference has " + std::to_string(num_ref) + " joints");
+  }
+  if (options.root.kind == RootMode::Kind::kAxisScale &&
+      !(options.root.axis_scale.allFinite() && (options.root.axis_scale.array() > 0.0).all()))
+    return invalid("root translation: axis scale factors must be positive and finite");
+  if (reference_motion != nullptr && reference_motion->num_joints != num_ref)
+    return invalid("reference motion has " + std::to_string(reference_motion->num_joints) +
+                   " joints, reference skeleton \"" + reference.name() + "\" has " + std::to_string(num_ref));
+
+  RetargetPlan plan;
+  plan.reference = &reference;
+  plan.target = &target;
+  plan.mapping = std::move(mapping);
+  plan.options = options;
+  const JointMapping& m = plan.mapping;
+  plan.world_from_reference = rotation_between(up_vector(reference.up_axis()), up_vector(target.up_axis()));
+  const Quat& w = plan.world_from_reference;
+
+  // Reference neutral in target world.
+  std::vector<Quat> neutral_global(static_cast<size_t>(num_ref), Quat::Identity());
+  std::vector<Vec3> neutral_pos = reference.rest_positions();
+  if (options.reference_neutral_first_frame) {
+    if (reference_motion == nullptr || reference_motion->num_frames() < 1)
+      return invalid("reference neutral \"first_frame\" needs a reference motion with at least one frame");
+    if (reference_motion->local_rotations.size() != static_cast<size_t>(reference_motion->num_frames() * num_ref))
+      return invalid("reference motion: rotations do not match frames x joints");
+    MOTIONMILL_RETURN_IF_ERROR(forward_kinematics(reference, *reference_motion, FrameRange{0, 1},
+                                                  neutral_global, neutral_pos));
+  }
+  plan.reference_neutral_global.resize(static_cast<size_t>(num_ref));
+  for (size_t r = 0; r < neutral_global.size(); ++r) {
+    plan.reference_neutral_global[r] = (w * neutral_global[r]).normalized();
+    neutral_pos[r] = w * neutral_pos[r];
+  }
+
+  plan.target_mapped_ancestor.resize(static_cast<size_t>(num_tgt));
+  for (JointIndex k = 0; k < num_tgt; ++k) plan.target_mapped_ancestor[static_cast<size_t>(k)] = m.mapped_ancestor(target, k);
+
+  // Retarget pose, top-down.
+  plan.retarget_pose_global.assign(static_cast<size_t>(num_tgt), Quat::Identity());
+  if (options.rest_alignment == RestAlignment::kBoneDirection) {
+    const std::vector<Vec3> target_rest = target.rest_positions();
+    const double tol = 1e-9 * std::max({skeleton_size(target), skeleton_size(reference), 1e-300});
+    std::vector<std::vector<JointIndex>> mapped_children(static_cast<size_t>(num_tgt));
+    for (JointIndex k = 0; k < num_tgt; ++k) {
+      const JointIndex a = plan.target_mapped_ancestor[static_cast<size_t>(k)];
+      if (m.is_mapped(k) && a != kNoParent) mapped_children[static_cast<size_t>(a)].push_back(k);
+    }
+    std::vector<Vec3> from, to;
+    std::vector<double> weights;
+    for (JointIndex k = 0; k < num_tgt; ++k) {
+      const auto ku = static_cast<size_t>(k);
+      const JointIndex p = target.parent(k);
+      const Quat parent_pose = p == kNoParent ? Quat::Identity() : plan.retarget_pose_global[static_cast<size_t>(p)];
+      Quat pose = parent_pose;
+      if (m.is_mapped(k)) {
+        from.clear();
+        to.clear();
+        weights.clear();
+        const JointIndex rk = m.reference_of_target[ku];
+        for (JointIndex d : mapped_children[ku]) {
+          const Vec3 t_bone = target_rest[static_cast<size_t>(d)] - target_rest[ku];
+          const Vec3 r_bone = neutral_pos[static_cast<size_t>(m.reference_of_target[static_cast<size_t>(d)])] -
+                              neutral_pos[static_cast<size_t>(rk)];
+          if (t_bone.norm() <= tol || r_bone.norm() <= tol) continue;
+          from.push_back(t_bone);
+          to.push_back(r_bone);
+          weights.push_back(t_bone.norm());
+        }
+        if (from.size() >= 2) {
+          pose = kabsch(from, to, weights);
+        } else if (from.size() == 1) {
+          pose = rotation_between(parent_pose * from[0], to[0]) * parent_pose;
+        }
+      }
+      plan.retarget_pose_global[ku] = pose.normalized();
+    }
+  }
+
+  plan.target_translated.assign(static_cast<size_t>(num_tgt), 0);
+  plan.target_translated[0] = 1;
+  for (JointIndex k = 1; k < num_tgt; ++k) {
+    const JointIndex r = m.reference_of_target[static_cast<size_t>(k)];
+    if (r == kNoParent) continue;
+    const bool animated = reference_motion != nullptr &&
+                          reference_motion->translation_animated.size() == static_cast<size_t>(num_ref) &&
+                          reference_motion->translation_animated[static_cast<size_t>(r)] != 0;
+    if (r == 0 || animated) plan.target_translated[static_cast<size_t>(k)] = 1;
+  }
+
+  if (options.root.kind == RootMode::Kind::kLegRatio) {
+    const double ref_leg = leg_length(reference), tgt_leg = leg_length(target);
+    if (!(ref_leg > 0.0) || !(tgt_leg > 0.0) || !std::isfinite(ref_leg) || !std::isfinite(tgt_leg))
+      return error(ErrorCode::kBadStructure, "root translation \"leg_ratio\": leg length of reference \"" +
+                                                 reference.name() + "\" or target \"" + target.name() +
+                                                 "\" is zero (use \"copy\" or an axis scale)");
+    plan.leg_ratio = tgt_leg / ref_leg;
+  }
+  return plan;
+}
+
+std::vector<std::uint8_t> translated_target_joints(const RetargetPlan& plan, const Motion& reference) {
+  std::vector<std::uint8_t> out = plan.target_translated;
+  const size_t num_ref = static_cast<size_t>(plan.reference->num_joints());
+  if (reference.translation_animated.size() != num_ref) return out;
+  for (size_t k = 1; k < out.size(); ++k) {
+    const JointIndex r = plan.mapping.reference_of_target[k];
+    if (r != kNoParent && reference.translation_animated[static_cast<size_t>(r)] != 0) out[k] = 1;
+  }
+  return out;
+}
+
+Motion make_target_motion(const RetargetPlan& plan, const Motion& reference) {
+  const Skeleton& target = *plan.target;
+  Motion out = make_rest_motion(target, reference.num_frames(), reference.fps);
+  const std::vector<std::uint8_t> translated = translated_target_joints(plan, reference);
+  if (std::find(translated.begin() + 1, translated.end(), std::uint8_t{1}) == translated.end()) return out;
+  const auto num_joints = static_cast<size_t>(target.num_joints());
+  out.translation_animated = translated;
+  out.translation_animated[0] = 0;  // the root's translation is root_translations
+  out.joint_translations.resize(static_cast<size_t>(reference.num_frames()) * num_joints);
+  for (size_t i = 0; i < out.joint_translations.size(); ++i)
+    out.joint_translations[i] = target.offset(static_cast<JointIndex>(i % num_joints));
+  return out;
+}
+
+}  // namespace motionmill

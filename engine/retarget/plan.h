@@ -1,0 +1,88 @@
+#pragma once
+// RetargetPlan: everything about a (reference skeleton, target skeleton) pair that does
+// not change from frame to frame (DESIGN §3): the joint mapping, the up-axis change, the
+// reference neutral, the target's retarget pose, which target joints are translated and
+// the leg-length ratio. Built once, const afterwards, shared by threads.
+//
+// Retarget pose P^ (rest alignment "bone_direction"): top-down over target joints k,
+//   - k mapped, with mapped "children" D (the mapped joints whose nearest mapped ancestor
+//     is k, possibly through unmapped joints): the world rotation making each target bone
+//     k -> d (its rest vector, rotated) point like the reference neutral bone ref(k) ->
+//     ref(d) (which may be several reference bones long): Kabsch (weights = target rest
+//     lengths) for |D| >= 2, P^_parent followed by the minimal swing for |D| = 1,
+//     P^_parent for |D| = 0;
+//   - k unmapped: P^_parent (it keeps its rest shape relative to its parent).
+// Zero-length bones on either side carry no direction and are left out of the fits.
+// With rest alignment "none" P^ is identity (the seed: local rotations are copied).
+//
+// Up axis: the reference world is rotated into the target's by the minimal rotation
+// taking the reference up axis to the target's (Y-up -> Z-up: a quarter turn about +x).
+//
+// Rejected by build_plan (kInvalidArgument / kBadStructure): skeletons without joints, a
+// mapping whose sizes do not match the target or that names reference joints out of
+// range, a non-finite or non-positive root axis scale, reference_neutral_first_frame
+// without a reference motion of >= 1 frame on the reference skeleton, a leg ratio that
+// cannot be measured (zero leg length) when the root mode is leg_ratio.
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/core/result.h"
+#include "engine/motion/motion.h"
+#include "engine/rig/mapping.h"
+#include "engine/skeleton/skeleton.h"
+
+namespace motionmill {
+
+enum class RestAlignment { kBoneDirection, kNone };
+
+struct RootMode {
+  enum class Kind { kLegRatio, kCopy, kAxisScale } kind = Kind::kLegRatio;
+  // kAxisScale: factor per target-world axis (x, y, z), applied like the leg ratio: to the
+  // height above the floor and to the horizontal displacement from the first frame.
+  Vec3 axis_scale = Vec3::Ones();
+};
+
+struct RetargetOptions {
+  RestAlignment rest_alignment = RestAlignment::kBoneDirection;
+  RootMode root;
+  // The reference neutral is the first frame of the reference motion (the seed's F_0)
+  // instead of its rest pose.
+  bool reference_neutral_first_frame = false;
+};
+
+struct RetargetPlan {
+  const Skeleton* reference = nullptr;  // not owned; must outlive the plan
+  const Skeleton* target = nullptr;     // not owned; must outlive the plan
+  JointMapping mapping;
+  RetargetOptions options;
+  // Rotates reference world into target world (identity when both up axes agree).
+  Quat world_from_reference = Quat::Identity();
+  // N_r [J_ref]: reference neutral global rotations, in target world
+  // (world_from_reference * neutral global rotation).
+  std::vector<Quat> reference_neutral_global;
+  // P^_k [J_target]: global rotations of the target's retarget pose (target world).
+  std::vector<Quat> retarget_pose_global;
+  // [J_target] 1 where the target joint gets a per-frame translation: the root, and every
+  // joint whose mapped reference joint is the reference root or has an animated
+  // translation in the motion given to build_plan (transfer re-derives this for the
+  // motion it is given, see translated_target_joints).
+  std::vector<std::uint8_t> target_translated;
+  // [J_target] nearest mapped proper ancestor of each target joint (kNoParent: none).
+  std::vector<JointIndex> target_mapped_ancestor;
+  double leg_ratio = 1;  // leg_length(target) / leg_length(reference)
+};
+
+Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& target, JointMapping mapping,
+                                const RetargetOptions& options, const Motion* reference_motion);
+
+// [J_target]: plan.target_translated, plus the joints whose mapped reference joint has an
+// animated translation in `reference` (a motion on plan.reference).
+std::vector<std::uint8_t> translated_target_joints(const RetargetPlan& plan, const Motion& reference);
+
+// The output motion for `reference` on the target, sized for the whole clip, in the rest
+// pose: make_rest_motion(target, F, reference.fps), plus joint_translations (= offsets)
+// and translation_animated when a non-root target joint is translated.
+Motion make_target_motion(const RetargetPlan& plan, const Motion& reference);
+
+}  // namespace motionmill

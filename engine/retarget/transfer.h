@@ -1,0 +1,62 @@
+#pragma once
+// Transfer (DESIGN §3): reference motion -> target motion, frame by frame, with a plan.
+//
+// Rotations ("bone_direction"): for a mapped target joint k with reference joint r,
+//   G^_k = (G_r N_r^-1) P^_k   (all in target world: G_r is rotated by world_from_reference),
+// unmapped target joints keep their retarget-pose local rotation P^_parent^-1 P^_k, and
+// local R^_k = G^_parent^-1 G^_k. ("none": R^_k = the local rotation of r, identity for
+// unmapped joints; the root's is rotated into the target world. It is exact only when
+// both rest poses have the same shape, offsets expressed alike: the seed's case.)
+// Translations: a translated target joint (RetargetPlan::target_translated) is placed at
+// its reference joint's world position (target world) through the root mode, about the
+// origin o = (the first-frame horizontal position of the reference pelvis, the floor):
+//   copy: x; leg_ratio: o + leg_ratio (x - o); axis scale: o + s .* (x - o).
+// Its local translation is G^_parent^-1 (x^_k - x^_parent) (the root's: its world
+// position). An unmapped root stays at its rest offset. Every other bone is rigid with
+// its offset. Output quaternions are unit with w >= 0.
+//
+// Threads: transfer writes only frames [range) of out_target and reads only const data,
+// so disjoint ranges may run in parallel; a frame's result does not depend on the range.
+// The per-frame loop does not allocate (scratch is sized once per call).
+
+#include "engine/core/status.h"
+#include "engine/kinematics/fk.h"
+#include "engine/motion/motion.h"
+#include "engine/retarget/plan.h"
+
+namespace motionmill {
+
+// Clip-level ground, in target world.
+struct ClipGround {
+  double reference_floor = 0;       // floor height along the target's up axis
+  Vec3 first_root = Vec3::Zero();   // horizontal origin: reference pelvis at frame 0
+};
+
+// The root mode as a map of reference world points into target world: what translated
+// joints get, and what constraint targets taken from the reference need.
+struct RootMap {
+  Quat world_from_reference = Quat::Identity();
+  Vec3 origin = Vec3::Zero();  // first-frame pelvis (horizontal) on the floor
+  Vec3 scale = Vec3::Ones();
+  bool copy = true;            // copy mode: only the up-axis rotation (bit-exact)
+  Vec3 apply(const Vec3& reference_point) const {
+    const Vec3 x = world_from_reference * reference_point;
+    return copy ? x : Vec3(origin + scale.cwiseProduct(x - origin));
+  }
+};
+RootMap make_root_map(const RetargetPlan& plan, const ClipGround& ground);
+
+// The floor: a low percentile (2nd) of the per-frame lowest joint / end-site height of the
+// reference (robust to a few bad frames); first_root: the reference pelvis
+// (pelvis_joint) at frame 0. Zero frames: the defaults. Sizes are not checked here
+// (transfer checks them).
+ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, const Poses& reference_poses);
+
+// Rejects (kInvalidArgument): a plan without skeletons, a reference motion or poses whose
+// sizes do not match plan.reference, an out_target not sized for the whole clip on
+// plan.target (frames, joints, rotations), an out_target without joint_translations when
+// a non-root target joint is translated (use make_target_motion), a range outside the clip.
+Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& reference_poses,
+                const ClipGround& ground, FrameRange range, Motion& out_target);
+
+}  // namespace motionmill

@@ -1,0 +1,135 @@
+#include "engine/rig/mapping.h"
+
+#include <algorithm>
+#include <cctype>
+#include <unordered_map>
+
+namespace motionmill {
+
+int JointMapping::num_mapped() const {
+  return static_cast<int>(std::count_if(reference_of_target.begin(), reference_of_target.end(),
+                                        [](JointIndex r) { return r != kNoParent; }));
+}
+
+JointIndex JointMapping::mapped_ancestor(const Skeleton& target, JointIndex target_joint) const {
+  for (JointIndex a = target.parent(target_joint); a != kNoParent; a = target.parent(a)) {
+    if (is_mapped(a)) return a;
+  }
+  return kNoParent;
+}
+
+int edit_distance(std::string_view a, std::string_view b) {
+  const auto lower = [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); };
+  std::vector<int> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = static_cast<int>(j);
+  for (size_t i = 1; i <= a.size(); ++i) {
+    int diag = row[0];
+    row[0] = static_cast<int>(i);
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const int up = row[j];
+      const int cost = lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1;
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + cost});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+std::vector<std::string> closest_names(std::string_view name, std::span<const std::string> candidates, int max) {
+  // Beyond about two thirds of the name's length a suggestion is noise rather than a typo
+  // (LeftArmm -> LeftForeArm is 5 edits and still useful).
+  const int limit = std::max(3, static_cast<int>(2 * name.size()) / 3);
+  std::vector<std::pair<int, size_t>> scored;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    const int d = edit_distance(name, candidates[i]);
+    if (d <= limit) scored.emplace_back(d, i);
+  }
+  std::stable_sort(scored.begin(), scored.end(),
+                   [](const auto& x, const auto& y) { return x.first < y.first; });
+  std::vector<std::string> out;
+  for (const auto& [d, i] : scored) {
+    if (static_cast<int>(out.size()) >= max) break;
+    if (std::find(out.begin(), out.end(), candidates[i]) == out.end()) out.push_back(candidates[i]);
+  }
+  return out;
+}
+
+std::string closest_suffix(std::string_view name, std::span<const std::string> candidates) {
+  const std::vector<std::string> near = closest_names(name, candidates);
+  if (near.empty()) return {};
+  std::string s = " (closest: ";
+  for (size_t i = 0; i < near.size(); ++i) s += (i ? ", " : "") + near[i];
+  return s + ")";
+}
+
+Result<std::vector<std::pair<std::string, JointIndex>>> canonical_joints(const Skeleton& skeleton,
+                                                                          const Rig* rig) {
+  std::vector<std::pair<std::string, JointIndex>> out;
+  if (rig == nullptr) {
+    out.reserve(static_cast<size_t>(skeleton.num_joints()));
+    for (JointIndex j = 0; j < skeleton.num_joints(); ++j) out.emplace_back(skeleton.joint_name(j), j);
+    return out;
+  }
+  std::unordered_map<std::string, size_t> seen;
+  for (const auto& [key, joint_name] : rig->map) {
+    ErrorContext ctx;
+    ctx.joint = joint_name;
+    ctx.dataset = "map." + key;
+    if (!seen.emplace(key, out.size()).second)
+      return Status(ErrorCode::kConfig, "rig \"" + rig->name + "\": key " + key + " is listed twice", ctx);
+    const std::optional<JointIndex> j = skeleton.find(joint_name);
+    if (!j)
+      return Status(ErrorCode::kNotFound,
+                    "rig \"" + rig->name + "\": " + key + " = \"" + joint_name + "\": no such joint in skeleton \"" +
+                        skeleton.name() + "\"" + closest_suffix(joint_name, skeleton.names()),
+                    ctx);
+    out.emplace_back(key, *j);
+  }
+  return out;
+}
+
+Result<JointMapping> map_joints(const Skeleton& reference, const Rig* reference_rig, const Skeleton& target,
+                                const Rig* target_rig) {
+  MOTIONMILL_ASSIGN_OR_RETURN(const auto reference_keys, canonical_joints(reference, reference_rig));
+  MOTIONMILL_ASSIGN_OR_RETURN(const auto target_keys, canonical_joints(target, target_rig));
+  std::unordered_map<std::string, JointIndex> reference_of_key;
+  for (const auto& [key, j] : reference_keys) reference_of_key.emplace(key, j);
+
+  JointMapping m;
+  m.reference_of_target.assign(static_cast<size_t>(target.num_joints()), kNoParent);
+  m.canonical_of_target.assign(static_cast<size_t>(target.num_joints()), std::string());
+  for (const auto& [key, t] : target_keys) {
+    const auto it = reference_of_key.find(key);
+    if (it == reference_of_key.end() || m.is_mapped(t)) continue;
+    m.reference_of_target[static_cast<size_t>(t)] = it->second;
+    m.canonical_of_target[static_cast<size_t>(t)] = key;
+  }
+  const auto describe = [](const Skeleton& s, const Rig* rig) {
+    return "\"" + s.name() + "\"" + (rig ? " (rig \"" + rig->name + "\")" : std::string(" (joint names)"));
+  };
+  if (m.num_mapped() == 0)
+    return Status(ErrorCode::kBadStructure, "mapping maps nothing: reference " + describe(reference, reference_rig) +
+                                                " and target " + describe(target, target_rig) +
+                                                " share no joint key (give a rig for each side)");
+
+  for (JointIndex k = 0; k < target.num_joints(); ++k) {
+    if (!m.is_mapped(k)) continue;
+    const JointIndex a = m.mapped_ancestor(target, k);
+    if (a == kNoParent) continue;
+    const JointIndex rk = m.reference_of_target[static_cast<size_t>(k)];
+    const JointIndex ra = m.reference_of_target[static_cast<size_t>(a)];
+    if (rk != ra && reference.is_ancestor_or_self(ra, rk)) continue;
+    ErrorContext ctx;
+    ctx.joint = target.joint_name(k);
+    return Status(ErrorCode::kBadStructure,
+                  "crossed mapping: target joint \"" + target.joint_name(k) + "\" (" +
+                      m.canonical_of_target[static_cast<size_t>(k)] + ") follows reference joint \"" +
+                      reference.joint_name(rk) + "\", which is not below reference joint \"" +
+                      reference.joint_name(ra) + "\" followed by its mapped ancestor \"" + target.joint_name(a) +
+                      "\" (" + m.canonical_of_target[static_cast<size_t>(a)] + ")",
+                  ctx);
+  }
+  return m;
+}
+
+}  // namespace motionmill

@@ -1,0 +1,29 @@
+#pragma once
+// refine_clip: the "refine constrained frames" stage of the clip pipeline (DESIGN §6).
+// For every frame of `range` that has terms in `constraints`, runs solve_frame starting
+// from that frame's own rotations in `target_motion` (the transfer) and writes the result
+// back in place. Frames without terms are not touched (bit for bit), nor are frames whose
+// terms are all satisfied at the transfer.
+// Parallel over frames (oneTBB); each frame depends only on its own inputs, so the result
+// is identical whatever the thread count or however the clip is split into ranges.
+// Sizes: out_reports is empty or has one entry per motion frame ([F], indexed by frame);
+// entries of frames outside `range` are not written, frames without terms get a default
+// (converged, 0 iterations) report.
+// Rejects (Status): a motion that does not match the skeleton (joint count), constraints
+// built for another frame count, a range outside the motion, out_reports of another size,
+// solver options out of range.
+
+#include <span>
+
+#include "engine/constraints/clip_constraints.h"
+#include "engine/core/status.h"
+#include "engine/motion/motion.h"
+#include "engine/skeleton/skeleton.h"
+#include "engine/solver/solver_options.h"
+
+namespace motionmill {
+
+Status refine_clip(const Skeleton& target, const ClipConstraints& constraints, const SolverOptions& options,
+                   FrameRange range, Motion& target_motion, std::span<SolveReport> out_reports);
+
+}  // namespace motionmill

@@ -1,0 +1,554 @@
+// GCC 12 reports a false -Wmaybe-uninitialized inside its own AVX-512 intrinsics
+// (`__Y = __Y` in avx512fintrin.h, GCC PR 105593) when Eigen vectorises reductions over
+// dynamic vectors with -march=native. The warning is about the compiler's header, not this code.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
+#include "engine/solver/solve_frame.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "engine/kinematics/fk.h"
+#include "engine/math/so3.h"
+#include "engine/skeleton/measure.h"
+
+namespace motionmill {
+
+namespace {
+constexpr double kSqrt2 = std::numbers::sqrt2;
+}  // namespace
+
+SolveWorkspace::SolveWorkspace(const Skeleton& skeleton, int max_rows)
+    : num_joints_(skeleton.num_joints()), max_rows_(std::max(0, max_rows)) {
+  const auto j = static_cast<size_t>(num_joints_);
+  height_ = std::max(skeleton_size(skeleton), 1e-12);
+  rot_init_.resize(j);
+  rot_cur_.resize(j);
+  rot_trial_.resize(j);
+  global_.resize(j);
+  pos_.resize(j);
+  col_of_joint_.resize(j);
+  active_.reserve(j);
+  a_inv_.resize(j);
+  prior_jac_.resize(j);
+  const Eigen::Index n = 3 * num_joints_ + 3, m = max_rows_;
+  e_.setZero(m);
+  shift_.setZero(m);
+  r_.setZero(m);
+  y_.setZero(m);
+  g_.setZero(n);
+  a_.setZero(n);
+  step_.setZero(n);
+  prior_r_.setZero(n);
+  jac_.setZero(m, n);
+  b_.setZero(n, m);
+  s_.setZero(m, m);
+}
+
+int count_rows(std::span<const FrameTerm> terms) {
+  int rows = 0;
+  for (const FrameTerm& t : terms) rows += term_rows(t);
+  return rows;
+}
+
+namespace {
+
+// Raw residual rows (point: x - target; above: g = level - n.x, NOT clipped) and, when
+// `jac` is given, their Jacobian on the columns `col_of_joint` (-1 = not a variable) and
+// `translation_col` (-1 = none). The Jacobian of an above row is that of g.
+template <class JacobianRef>
+void fill_rows(const Skeleton& s, std::span<const FrameTerm> terms, std::span<const Quat> global,
+               std::span<const Vec3> pos, const int* col_of_joint, int translation_col, double* e_raw,
+               JacobianRef* jac) {
+  int row = 0;
+  for (const FrameTerm& t : terms) {
+    const Vec3& x = pos[static_cast<size_t>(t.joint)];
+    const bool point = t.kind == TermKind::kPoint;
+    if (point) {
+      const Vec3 e = x - t.target;
+      e_raw[row] = e.x();
+      e_raw[row + 1] = e.y();
+      e_raw[row + 2] = e.z();
+    } else {
+      e_raw[row] = t.level - t.normal.dot(x);
+    }
+    if (jac != nullptr) {
+      const int rows = point ? 3 : 1;
+      jac->middleRows(row, rows).setZero();
+      for (JointIndex k = s.parent(t.joint); k != kNoParent; k = s.parent(k)) {
+        const int col = col_of_joint[k];
+        if (col < 0) continue;
+        const Mat3 block = -skew(x - pos[static_cast<size_t>(k)]) * global[static_cast<size_t>(k)].toRotationMatrix();
+        if (point) {
+          jac->template block<3, 3>(row, col) = block;
+        } else {
+          jac->template block<1, 3>(row, col) = -t.normal.transpose() * block;
+        }
+      }
+      if (translation_col >= 0) {
+        if (point) {
+          jac->template block<3, 3>(row, translation_col).setIdentity();
+        } else {
+          jac->template block<1, 3>(row, translation_col) = -t.normal.transpose();
+        }
+      }
+    }
+    row += point ? 3 : 1;
+  }
+}
+
+}  // namespace
+
+void constraint_jacobian(const Skeleton& skeleton, std::span<const FrameTerm> terms,
+                         std::span<const Quat> global_rotations, std::span<const Vec3> positions,
+                         Eigen::Ref<Eigen::VectorXd> out_residuals, Eigen::Ref<Eigen::MatrixXd> out_jacobian) {
+  const int nj = skeleton.num_joints();
+  std::vector<int> cols(static_cast<size_t>(nj));
+  for (int k = 0; k < nj; ++k) cols[static_cast<size_t>(k)] = 3 * k;
+  const int rows = count_rows(terms);
+  auto jac = out_jacobian.topLeftCorner(rows, 3 * nj + 3);
+  fill_rows(skeleton, terms, global_rotations, positions, cols.data(), 3 * nj, out_residuals.data(), &jac);
+  int row = 0;
+  for (const FrameTerm& t : terms) {
+    if (t.kind == TermKind::kAbove && out_residuals[row] <= 0) {
+      out_residuals[row] = 0;
+      jac.row(row).setZero();
+    }
+    row += term_rows(t);
+  }
+}
+
+// The solver proper. A struct with access to the workspace's buffers.
+struct SolveFrameAccess {
+  const Skeleton& s;
+  std::span<const FrameTerm> terms;
+  const SolverOptions& opt;
+  std::span<const Vec3> local_t;
+  SolveWorkspace& ws;
+  int rows = 0;
+  int num_vars = 0;  // columns
+  int translation_col = -1;
+  double translation_weight = 0;
+  Vec3 t_init = Vec3::Zero(), t_cur = Vec3::Zero(), t_trial = Vec3::Zero();
+
+  void fk(std::span<const Quat> rot, const Vec3& t) {
+    forward_kinematics_frame(s, rot, t, local_t, ws.global_, ws.pos_);
+  }
+
+  // Cost at the pose last passed to fk(), with rotations `rot` and root `t`, including
+  // the multiplier shift. Fills ws.e_ with raw rows.
+  double cost_at(std::span<const Quat> rot, const Vec3& t, bool shifted) {
+    double prior = 0;
+    for (JointIndex k : ws.active_) {
+      const Quat d = ws.rot_init_[static_cast<size_t>(k)].conjugate() * rot[static_cast<size_t>(k)];
+      prior += 8.0 * d.vec().squaredNorm() / d.squaredNorm();
+    }
+    if (translation_col >= 0) prior += translation_weight * (t - t_init).squaredNorm();
+    fill_rows<Eigen::Block<Eigen::MatrixXd>>(s, terms, ws.global_, ws.pos_, ws.col_of_joint_.data(), -1,
+                                             ws.e_.data(), nullptr);
+    double c = 0;
+    int row = 0;
+    for (const FrameTerm& term : terms) {
+      const double w = opt.lambda * term.weight;
+      if (term.kind == TermKind::kPoint) {
+        for (int i = 0; i < 3; ++i) {
+          const double v = ws.e_[row + i] + (shifted ? ws.shift_[row + i] : 0.0);
+          c += w * v * v;
+        }
+        row += 3;
+      } else {
+        const double v = std::max(0.0, ws.e_[row] + (shifted ? ws.shift_[row] : 0.0));
+        c += w * v * v;
+        row += 1;
+      }
+    }
+    return prior + c;
+  }
+
+  double max_residual() const {
+    double worst = 0;
+    int row = 0;
+    for (const FrameTerm& term : terms) {
+      if (term.kind == TermKind::kPoint) {
+        worst = std::max(worst, ws.e_.segment<3>(row).norm());
+        row += 3;
+      } else {
+        worst = std::max(worst, std::max(0.0, ws.e_[row]));
+        row += 1;
+      }
+    }
+    return worst;
+  }
+
+  // Linearises at the current pose (fk of rot_cur_ done): weighted residual r, weighted
+  // Jacobian J' (rows x num_vars), prior residual and blocks, gradient g = J^T r (half
+  // the gradient of E).
+  void linearize() {
+    auto jac = ws.jac_.topLeftCorner(rows, num_vars);
+    fill_rows(s, terms, ws.global_, ws.pos_, ws.col_of_joint_.data(), translation_col, ws.e_.data(), &jac);
+    int row = 0;
+    for (const FrameTerm& term : terms) {
+      const double sw = std::sqrt(opt.lambda * term.weight);
+      const int n = term_rows(term);
+      for (int i = 0; i < n; ++i) {
+        double v = ws.e_[row + i] + ws.shift_[row + i];
+        if (term.kind == TermKind::kAbove && v <= 0) {
+          v = 0;
+          jac.row(row + i).setZero();
+        }
+        ws.r_[row + i] = sw * v;
+      }
+      jac.middleRows(row, n) *= sw;
+      row += n;
+    }
+    auto g = ws.g_.head(num_vars);
+    g = jac.transpose().lazyProduct(ws.r_.head(rows));
+    for (size_t a = 0; a < ws.active_.size(); ++a) {
+      const auto k = static_cast<size_t>(ws.active_[a]);
+      Quat d = ws.rot_init_[k].conjugate() * ws.rot_cur_[k];
+      d.normalize();
+      d = canonical(d);
+      const Vec3 rp = 2.0 * kSqrt2 * d.vec();
+      const Mat3 jp = kSqrt2 * (d.w() * Mat3::Identity() + skew(d.vec()));
+      ws.prior_jac_[a] = jp;
+      g.segment<3>(static_cast<Eigen::Index>(3 * a)) += jp.transpose() * rp;
+    }
+    if (translation_col >= 0) g.segment<3>(translation_col) += translation_weight * (t_cur - t_init);
+  }
+
+  // The damped Gauss-Newton step in constraint space (Woodbury):
+  //   (A + J'^T J') step = -g,  A = blockdiag(J_p^T J_p + mu I):
+  //   step = -(A^-1 g - B S^-1 J' A^-1 g),  B = A^-1 J'^T,  S = I + J' B (m x m, SPD, >= I).
+  void lm_step(double mu) {
+    const auto nv = static_cast<Eigen::Index>(num_vars);
+    auto jac = ws.jac_.topLeftCorner(rows, nv);
+    auto b = ws.b_.topLeftCorner(nv, rows);
+    auto a = ws.a_.head(nv);
+    auto g = ws.g_.head(nv);
+    for (size_t i = 0; i < ws.active_.size(); ++i) {
+      const Mat3& jp = ws.prior_jac_[i];
+      const Mat3 h = jp.transpose() * jp + mu * Mat3::Identity();
+      ws.a_inv_[i] = h.inverse();
+      const auto c = static_cast<Eigen::Index>(3 * i);
+      a.segment<3>(c) = ws.a_inv_[i] * g.segment<3>(c);
+      b.middleRows<3>(c) = ws.a_inv_[i].lazyProduct(jac.middleCols<3>(c).transpose());
+    }
+    if (translation_col >= 0) {
+      const double inv = 1.0 / (translation_weight + mu);
+      a.segment<3>(translation_col) = inv * g.segment<3>(translation_col);
+      b.middleRows<3>(translation_col) = inv * jac.middleCols<3>(translation_col).transpose();
+    }
+    auto sm = ws.s_.topLeftCorner(rows, rows);
+    // Coefficient-based products: tiny sizes, and no GEMM blocking buffers.
+    sm = jac.lazyProduct(b);
+    sm.diagonal().array() += 1.0;
+    auto y = ws.y_.head(rows);
+    y = jac.lazyProduct(a);
+    cholesky_solve_in_place(sm, y);
+    auto step = ws.step_.head(nv);
+    step = a;
+    step -= b.lazyProduct(y);
+    step = -step;
+  }
+
+  // In-place Cholesky of an SPD matrix (lower triangle) and solve; S >= I here, so no pivoting.
+  template <class M, class V>
+  static void cholesky_solve_in_place(M& m, V& v) {
+    const Eigen::Index n = m.rows();
+    for (Eigen::Index j = 0; j < n; ++j) {
+      double d = m(j, j);
+      for (Eigen::Index k = 0; k < j; ++k) d -= m(j, k) * m(j, k);
+      d = std::sqrt(std::max(d, 1e-300));
+      m(j, j) = d;
+      for (Eigen::Index i = j + 1; i < n; ++i) {
+        double x = m(i, j);
+        for (Eigen::Index k = 0; k < j; ++k) x -= m(i, k) * m(j, k);
+        m(i, j) = x / d;
+      }
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double x = v[i];
+      for (Eigen::Index k = 0; k < i; ++k) x -= m(i, k) * v[k];
+      v[i] = x / m(i, i);
+    }
+    for (Eigen::Index i = n - 1; i >= 0; --i) {
+      double x = v[i];
+      for (Eigen::Index k = i + 1; k < n; ++k) x -= m(k, i) * v[k];
+      v[i] = x / m(i, i);
+    }
+  }
+
+  // rot_trial = rot_cur (+) scale * step; t_trial likewise.
+  void make_trial(double scale) {
+    std::copy(ws.rot_cur_.begin(), ws.rot_cur_.end(), ws.rot_trial_.begin());
+    for (size_t i = 0; i < ws.active_.size(); ++i) {
+      const auto k = static_cast<size_t>(ws.active_[i]);
+      Quat q = ws.rot_cur_[k] * so3_exp(scale * ws.step_.segment<3>(static_cast<Eigen::Index>(3 * i)));
+      q.normalize();
+      ws.rot_trial_[k] = q;
+    }
+    t_trial = t_cur;
+    if (translation_col >= 0) t_trial += scale * ws.step_.segment<3>(translation_col);
+  }
+
+  double eval_trial() {
+    fk(ws.rot_trial_, t_trial);
+    return cost_at(ws.rot_trial_, t_trial, true);
+  }
+
+  void accept_trial() {
+    std::swap(ws.rot_cur_, ws.rot_trial_);
+    t_cur = t_trial;
+  }
+
+  // One inner solve with the current shift. Returns iterations; sets converged.
+  // Relative cost decrease that ends an inner solve. Hard mode needs accurate inner
+  // minima, or the multiplier updates stall short of a zero residual.
+  double inner_tolerance() const {
+    return opt.mode == SolverOptions::Mode::kHard ? std::min(opt.tolerance, 1e-13) : opt.tolerance;
+  }
+
+  int inner_lm(double& cost, bool& converged) {
+    double mu = 1e-3;
+    int it = 0;
+    converged = false;
+    while (it < opt.max_iterations) {
+      fk(ws.rot_cur_, t_cur);
+      linearize();
+      ++it;
+      bool accepted = false;
+      double new_cost = cost;
+      for (int retry = 0; retry < 30; ++retry) {
+        lm_step(mu);
+        make_trial(1.0);
+        new_cost = eval_trial();
+        if (std::isfinite(new_cost) && new_cost < cost) {
+          accepted = true;
+          mu = std::max(mu / 3.0, 1e-12);
+          break;
+        }
+        mu *= 4.0;
+      }
+      if (!accepted) {  // no descent left at this precision: a minimum
+        converged = true;
+        break;
+      }
+      const double decrease = cost - new_cost;
+      const double step_norm = ws.step_.head(num_vars).lpNorm<Eigen::Infinity>();
+      accept_trial();
+      cost = new_cost;
+      if (decrease <= inner_tolerance() * cost || step_norm < 1e-13) {
+        converged = true;
+        break;
+      }
+    }
+    return it;
+  }
+
+  int inner_gd(double& cost, bool& converged, double& alpha) {
+    int it = 0;
+    converged = false;
+    while (it < opt.max_iterations) {
+      fk(ws.rot_cur_, t_cur);
+      linearize();
+      ++it;
+      auto g = ws.g_.head(num_vars);
+      const double g2 = g.squaredNorm();  // E'(x) = 2 g
+      if (g2 == 0) {
+        converged = true;
+        break;
+      }
+      ws.step_.head(num_vars) = -2.0 * g;
+      bool accepted = false;
+      double new_cost = cost;
+      for (int halving = 0; halving < 60; ++halving) {
+        make_trial(alpha);
+        new_cost = eval_trial();
+        if (std::isfinite(new_cost) && new_cost <= cost - 1e-4 * alpha * 4.0 * g2) {
+          accepted = true;
+          break;
+        }
+        alpha *= 0.5;
+      }
+      if (!accepted) {
+        converged = true;
+        break;
+      }
+      const double decrease = cost - new_cost;
+      accept_trial();
+      cost = new_cost;
+      alpha *= 2.0;
+      if (decrease <= inner_tolerance() * cost) {
+        converged = true;
+        break;
+      }
+    }
+    return it;
+  }
+};
+
+namespace {
+Status check_solve_args(const Skeleton& s, std::span<const FrameTerm> terms, const SolverOptions& opt,
+                        std::span<Quat> rot, std::span<const Vec3> local_t, const SolveWorkspace& ws) {
+  const int nj = s.num_joints();
+  if (static_cast<int>(rot.size()) != nj)
+    return error(ErrorCode::kInvalidArgument, "solve_frame: local_rotations: size " + std::to_string(rot.size()) +
+                                                  ", need " + std::to_string(nj) + " (joints)");
+  if (!local_t.empty() && static_cast<int>(local_t.size()) != nj)
+    return error(ErrorCode::kInvalidArgument, "solve_frame: local_translations: size " +
+                                                  std::to_string(local_t.size()) + ", need 0 or " +
+                                                  std::to_string(nj) + " (joints)");
+  const int rows = count_rows(terms);
+  if (!ws.fits(nj, rows))
+    return error(ErrorCode::kInvalidArgument,
+                 "solve_frame: workspace sized for " + std::to_string(ws.num_joints()) + " joints and " +
+                     std::to_string(ws.max_rows()) + " rows, need " + std::to_string(nj) + " and " +
+                     std::to_string(rows));
+  for (const FrameTerm& t : terms) {
+    if (t.joint < 0 || t.joint >= nj)
+      return error(ErrorCode::kInvalidArgument, "solve_frame: term joint " + std::to_string(t.joint) +
+                                                    " outside the skeleton's " + std::to_string(nj) + " joints");
+    if (!(t.weight >= 0) || !std::isfinite(t.weight))
+      return error(ErrorCode::kInvalidArgument, "solve_frame: term weight must be finite and >= 0");
+  }
+  if (!(opt.lambda >= 0) || !std::isfinite(opt.lambda))
+    return error(ErrorCode::kInvalidArgument, "solver.lambda must be finite and >= 0");
+  if (opt.max_iterations < 1)
+    return error(ErrorCode::kInvalidArgument, "solver.max_iterations must be >= 1, got " +
+                                                  std::to_string(opt.max_iterations));
+  if (!(opt.tolerance >= 0))
+    return error(ErrorCode::kInvalidArgument, "solver.tolerance must be >= 0");
+  return {};
+}
+}  // namespace
+
+Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
+                   std::span<Quat> local_rotations, Vec3& root_translation,
+                   std::span<const Vec3> local_translations, SolveWorkspace& ws, SolveReport& out_report) {
+  out_report = SolveReport{};
+  MOTIONMILL_RETURN_IF_ERROR(check_solve_args(skeleton, terms, options, local_rotations, local_translations, ws));
+  out_report.converged = true;
+  if (terms.empty()) return {};
+
+  SolveFrameAccess p{skeleton, terms, options, local_translations, ws};
+  p.rows = count_rows(terms);
+  const int nj = skeleton.num_joints();
+  // Variables: strict ancestors of constrained joints, in index order.
+  std::fill(ws.col_of_joint_.begin(), ws.col_of_joint_.end(), 0);
+  for (const FrameTerm& t : terms) {
+    for (JointIndex k = skeleton.parent(t.joint); k != kNoParent; k = skeleton.parent(k))
+      ws.col_of_joint_[static_cast<size_t>(k)] = 1;
+  }
+  ws.active_.clear();
+  for (JointIndex k = 0; k < nj; ++k) {
+    if (ws.col_of_joint_[static_cast<size_t>(k)] != 0) {
+      ws.col_of_joint_[static_cast<size_t>(k)] = 3 * static_cast<int>(ws.active_.size());
+      ws.active_.push_back(k);
+    } else {
+      ws.col_of_joint_[static_cast<size_t>(k)] = -1;
+    }
+  }
+  p.num_vars = 3 * static_cast<int>(ws.active_.size());
+  if (options.solve_root_translation) {
+    p.translation_col = p.num_vars;
+    p.num_vars += 3;
+    p.translation_weight = options.root_translation_weight / (ws.height_ * ws.height_);
+  }
+  std::copy(local_rotations.begin(), local_rotations.end(), ws.rot_init_.begin());
+  std::copy(local_rotations.begin(), local_rotations.end(), ws.rot_cur_.begin());
+  p.t_init = p.t_cur = root_translation;
+  ws.shift_.head(p.rows).setZero();
+
+  p.fk(ws.rot_cur_, p.t_cur);
+  double cost = p.cost_at(ws.rot_cur_, p.t_cur, false);
+  out_report.initial_cost = cost;
+  out_report.final_cost = cost;
+  out_report.max_residual = p.max_residual();
+  if (!std::isfinite(cost)) {
+    out_report.converged = false;
+    return {};  // reported, input untouched
+  }
+  if (cost == 0 || p.num_vars == 0) return {};
+
+  const bool hard = options.mode == SolverOptions::Mode::kHard;
+  const int outer_max = hard ? std::max(1, options.max_outer_iterations) : 1;
+  double alpha = 1.0 / (1.0 + options.lambda);
+  bool converged = false;
+  int iterations = 0;
+  for (int outer = 0; outer < outer_max; ++outer) {
+    bool inner_converged = false;
+    iterations += options.method == SolverOptions::Method::kLevenbergMarquardt
+                      ? p.inner_lm(cost, inner_converged)
+                      : p.inner_gd(cost, inner_converged, alpha);
+    p.fk(ws.rot_cur_, p.t_cur);
+    const double true_cost = p.cost_at(ws.rot_cur_, p.t_cur, false);  // refreshes e_
+    const double worst = p.max_residual();
+    if (!hard) {
+      converged = inner_converged;
+      break;
+    }
+    if (worst <= options.residual_tolerance) {
+      converged = true;
+      break;
+    }
+    // Multiplier update (shift = multiplier / (lambda weight)): equality rows accumulate
+    // the residual, one-sided rows are clipped at 0.
+    int row = 0;
+    for (const FrameTerm& t : terms) {
+      if (t.kind == TermKind::kPoint) {
+        ws.shift_.segment<3>(row) += ws.e_.segment<3>(row);
+        row += 3;
+      } else {
+        ws.shift_[row] = std::max(0.0, ws.shift_[row] + ws.e_[row]);
+        row += 1;
+      }
+    }
+    cost = p.cost_at(ws.rot_cur_, p.t_cur, true);
+    (void)true_cost;
+  }
+  p.fk(ws.rot_cur_, p.t_cur);
+  const double final_cost = p.cost_at(ws.rot_cur_, p.t_cur, false);
+  out_report.iterations = iterations;
+  out_report.converged = converged;
+  out_report.final_cost = final_cost;
+  out_report.max_residual = p.max_residual();
+  for (JointIndex k : ws.active_) local_rotations[static_cast<size_t>(k)] = ws.rot_cur_[static_cast<size_t>(k)];
+  if (options.solve_root_translation) root_translation = p.t_cur;
+  return {};
+}
+
+double frame_objective(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
+                       std::span<const Quat> initial_rotations, const Vec3& initial_root,
+                       std::span<const Quat> local_rotations, const Vec3& root_translation,
+                       std::span<const Vec3> local_translations) {
+  const auto nj = static_cast<size_t>(skeleton.num_joints());
+  std::vector<Quat> global(nj);
+  std::vector<Vec3> pos(nj);
+  forward_kinematics_frame(skeleton, local_rotations, root_translation, local_translations, global, pos);
+  double e = 0;
+  for (size_t k = 0; k < nj; ++k) {
+    const Mat3 d = local_rotations[k].toRotationMatrix() - initial_rotations[k].toRotationMatrix();
+    e += d.squaredNorm();
+  }
+  if (options.solve_root_translation) {
+    const double h = std::max(skeleton_size(skeleton), 1e-12);
+    e += options.root_translation_weight / (h * h) * (root_translation - initial_root).squaredNorm();
+  }
+  for (const FrameTerm& t : terms) {
+    const Vec3& x = pos[static_cast<size_t>(t.joint)];
+    const double w = options.lambda * t.weight;
+    if (t.kind == TermKind::kPoint) {
+      e += w * (x - t.target).squaredNorm();
+    } else {
+      const double v = std::max(0.0, t.level - t.normal.dot(x));
+      e += w * v * v;
+    }
+  }
+  return e;
+}
+
+}  // namespace motionmill

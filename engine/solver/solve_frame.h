@@ -1,0 +1,98 @@
+#pragma once
+// Per-frame refinement (DESIGN §1 objective, §5 solver). For one frame, minimises
+//   E = sum_k ||R^_k - R_k||_F^2 + lambda * sum_c weight_c * ||e_c||^2
+// over local rotation updates R^_k = R_k * exp(delta_k) of the joints that are strict
+// ancestors of a constrained joint (3 numbers each), plus, optionally, the root
+// translation t^ = t + dt (prior root_translation_weight / size^2 * ||dt||^2,
+// size = skeleton_size, the largest rest extent).
+// R_k are the frame's transferred (input) rotations; every R^ stays a rotation.
+//
+// Methods: Levenberg-Marquardt solved in constraint space (Woodbury: the prior Hessian is
+// block diagonal 3x3, so each step is one m x m Cholesky, m = residual rows), or gradient
+// descent with a backtracking (Armijo) line search (the seed's method, a baseline).
+// Modes: soft = penalty; hard = augmented Lagrangian (each outer step shifts the targets
+// by the accumulated residual, i.e. multiplier / (lambda weight)), stopping when every
+// residual is below residual_tolerance or after max_outer_iterations (unreachable: the
+// pose as close as the body allows, residual reported, converged = false).
+//
+// Jacobian of a world point y below joint k w.r.t. delta_k (right perturbation of the
+// local rotation): J = -[y - x_k]_x * G_k, G_k the world rotation of k (x_j depends on
+// strict ancestors of j only). Prior residual 2 sqrt(2) vec(q), q = canonical(R_k^-1 R^_k),
+// since ||R^ - R||_F^2 = 8 sin^2(theta / 2); its Jacobian is sqrt(2) (w I + [vec q]_x).
+//
+// Determinism: the result depends only on the frame's own inputs. No allocation: all
+// buffers live in a SolveWorkspace sized once. A frame whose initial cost is 0 (no term
+// violated) is returned untouched, bit for bit.
+
+#include <span>
+
+#include <Eigen/Core>
+
+#include "engine/constraints/frame_term.h"
+#include "engine/core/status.h"
+#include "engine/skeleton/skeleton.h"
+#include "engine/solver/solver_options.h"
+
+namespace motionmill {
+
+// Buffers of the per-frame solve for one skeleton and up to `max_rows` residual rows.
+// Not thread-safe: one per thread (or per parallel chunk).
+class SolveWorkspace {
+ public:
+  SolveWorkspace() = default;
+  SolveWorkspace(const Skeleton& skeleton, int max_rows);
+  // True when sized for this many joints and rows.
+  bool fits(int num_joints, int rows) const { return num_joints == num_joints_ && rows <= max_rows_; }
+  int num_joints() const { return num_joints_; }
+  int max_rows() const { return max_rows_; }
+  double length_scale() const { return height_; }  // skeleton_size, for the translation prior
+
+ private:
+  friend struct SolveFrameAccess;
+  friend Status solve_frame(const Skeleton&, std::span<const FrameTerm>, const SolverOptions&, std::span<Quat>,
+                            Vec3&, std::span<const Vec3>, SolveWorkspace&, SolveReport&);
+  int num_joints_ = 0, max_rows_ = 0;
+  double height_ = 1.0;
+  std::vector<Quat> rot_init_, rot_cur_, rot_trial_, global_;
+  std::vector<Vec3> pos_;
+  std::vector<int> col_of_joint_;
+  std::vector<JointIndex> active_;
+  std::vector<Mat3> a_inv_;      // (J_p^T J_p + mu I)^-1 per active joint
+  std::vector<Mat3> prior_jac_;  // J_p per active joint
+  Eigen::VectorXd e_, shift_, r_, g_, a_, step_, y_, prior_r_;
+  Eigen::MatrixXd jac_, b_, s_;
+};
+
+// Solves one frame in place: `local_rotations` [J] and `root_translation` hold the
+// transferred pose on input and the refined pose on output (only ancestors of constrained
+// joints change; the root translation only with solve_root_translation).
+// `local_translations`: empty or [J] (the motion's per-frame local translations).
+// Rejects (Status): span sizes that do not match the skeleton, a workspace not sized for
+// this skeleton and the terms' rows, a term joint out of range, options out of range
+// (lambda < 0, max_iterations < 1, tolerance < 0).
+Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
+                   std::span<Quat> local_rotations, Vec3& root_translation,
+                   std::span<const Vec3> local_translations, SolveWorkspace& workspace,
+                   SolveReport& out_report);
+
+// Total residual rows of a term list.
+int count_rows(std::span<const FrameTerm> terms);
+
+// Residuals of `terms` at a posed frame (point: x - target; above: max(0, level - n.x)),
+// unweighted, and J_e_delta with respect to L_k <- L_k * exp(delta_k) for every joint k
+// (columns 3k .. 3k+2) and the root translation (last 3 columns). Sizes:
+// out_residuals >= count_rows, out_jacobian >= count_rows x (3J + 3). For checks and
+// benches; the solver uses the same code on its active columns.
+void constraint_jacobian(const Skeleton& skeleton, std::span<const FrameTerm> terms,
+                         std::span<const Quat> global_rotations, std::span<const Vec3> positions,
+                         Eigen::Ref<Eigen::VectorXd> out_residuals, Eigen::Ref<Eigen::MatrixXd> out_jacobian);
+
+// The objective E of a frame (prior relative to `initial_rotations`, lambda and weights
+// from `options`/terms, no multiplier shift, no root translation prior unless
+// solve_root_translation). For tests comparing methods.
+double frame_objective(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
+                       std::span<const Quat> initial_rotations, const Vec3& initial_root,
+                       std::span<const Quat> local_rotations, const Vec3& root_translation,
+                       std::span<const Vec3> local_translations);
+
+}  // namespace motionmill

@@ -1,0 +1,33 @@
+#pragma once
+// Options and per-frame diagnostics of the refinement solver (DESIGN §5, job config [solver]).
+
+namespace motionmill {
+
+struct SolverOptions {
+  enum class Method { kLevenbergMarquardt, kGradientDescent } method = Method::kLevenbergMarquardt;
+  // soft: penalty lambda (the seed). hard: augmented Lagrangian, drives every residual
+  // to ~0 where the body can reach (outer multiplier updates on top of the soft solve).
+  enum class Mode { kSoft, kHard } mode = Mode::kSoft;
+  double lambda = 1000;      // penalty scale; term weight = lambda * constraint weight * ramp
+  int max_iterations = 100;  // inner iterations per solve (per outer step in hard mode)
+  double tolerance = 1e-6;   // stop when the relative cost decrease of a step is below this
+  bool solve_root_translation = false;
+  // Extensions (not in the job config yet):
+  // Prior weight of the root translation update, per (skeleton size)^2 (largest rest extent,
+  // skeleton_size), so it is scale-free.
+  double root_translation_weight = 1.0;
+  // Hard mode: stop the outer loop once every residual is below this (length units).
+  double residual_tolerance = 1e-10;
+  int max_outer_iterations = 50;  // hard mode multiplier updates
+};
+
+// What one frame's solve did. A frame that does not converge is reported, not failed.
+struct SolveReport {
+  int iterations = 0;        // inner iterations summed over outer steps
+  double initial_cost = 0;   // E at the transferred pose
+  double final_cost = 0;     // E at the result (true residuals, no multiplier shift)
+  double max_residual = 0;   // largest |e_c| at the result (length units)
+  bool converged = false;
+};
+
+}  // namespace motionmill

@@ -1,0 +1,79 @@
+#pragma once
+// BVH reader: HIERARCHY + MOTION text -> Skeleton + Motion (DESIGN §8, §10 "BVH semantics").
+//
+// What a read gives:
+//   skeleton   joints in file order (parents first), offsets = the OFFSET lines (rest pose, file
+//              units), End Sites kept (JointDesc::end_site), names trimmed of surrounding
+//              whitespace, name = file stem, up axis = guess_clip_up_axis() (io/bvh/bvh_up_axis.h:
+//              guess_up_axis() voted over posed frames, the rest pose breaking ties).
+//   motion     fps = 1 / frame_time; rotations: the declared Euler channels (degrees in the
+//              file) composed intrinsically in declared order, as unit quaternions; joints
+//              without rotation channels get identity.
+//              root_translations[f] = the root's position channels (missing components from
+//              its OFFSET; the OFFSET itself when it has none): channels REPLACE the OFFSET.
+//              Non-root position channels: when any of them differs from its joint's OFFSET in
+//              any frame, joint_translations [F * J] is filled (the channels where declared, the
+//              OFFSET elsewhere; the root's entry repeats root_translations[f]) and
+//              translation_animated[j] = 1 for the non-root joints whose translation differs
+//              from their OFFSET in some frame (root: 0, its motion is root_translations).
+//              When none differs both stay empty.
+//   channels   [J] the CHANNELS declarations, so a writer can reproduce the layout.
+//   frame_time the "Frame Time:" value exactly as parsed (no rounding).
+//   warnings   "path:line: warning: ..." for tolerated defects (more rows than Frames says:
+//              the first Frames rows are read; a second End Site in one joint: the first kept).
+//
+// Accepted syntax: any whitespace (spaces, tabs, CRLF or LF, a missing final newline, a UTF-8
+// BOM), keywords in any case, OFFSET/CHANNELS in either order, joints with 0 channels, any
+// subset of the six channels in any order, numbers as std::from_chars reads them (".5",
+// "1e-005", "-0") plus an optional leading '+'. One MOTION row = one line; blank lines between
+// rows are skipped (unless no joint has channels: then every line is a frame).
+//
+// Rejected, as one Status "PATH:LINE[:COL]: error: [frame F, ][joint "X": ]message": missing
+// HIERARCHY / ROOT / MOTION / Frames / Frame Time, unbalanced braces, a joint without OFFSET,
+// an empty or duplicate joint name, a second ROOT, unknown channel names, a channel declared
+// twice, a CHANNELS count that does not match its names, non-numbers, NaN/Inf and out-of-range
+// numbers, a row with too few or too many values (the line and both counts), fewer rows than
+// Frames says (the line where the data ends), a negative or non-integral frame count, a zero,
+// negative or non-finite frame time, more than max_joints joints or max_frames frames, and
+// frames x joints above max_frame_joints (memory bound). Allocation is bounded by the input:
+// frame storage is reserved for at most the rows the remaining bytes can hold.
+// Never throws; thread-safe (no shared state).
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/core/result.h"
+#include "engine/motion/motion.h"
+#include "engine/skeleton/skeleton.h"
+#include "io/bvh/bvh_channels.h"
+
+namespace motionmill::io {
+
+struct BvhReadOptions {
+  long long max_frames = 50'000'000;
+  int max_joints = 100'000;
+  // Frames x joints (each costs a quaternion, 32 bytes): 250M is 8 GB of rotations.
+  long long max_frame_joints = 250'000'000;
+  // Treat position channels of non-root joints as absent (their values are still checked and
+  // kept in `channels`). For files that store world positions there, such as the
+  // nonstd_cmu_asf_* fixtures; off by default (standard semantics).
+  bool ignore_non_root_positions = false;
+};
+
+struct BvhData {
+  Skeleton skeleton;
+  Motion motion;
+  std::vector<BvhJointChannels> channels;  // [J]
+  double frame_time = 0;                   // seconds, exactly as written
+  std::vector<std::string> warnings;       // "path:line: warning: ..."
+};
+
+// `path_for_messages` names the text in messages (and gives the skeleton name: its stem).
+Result<BvhData> parse_bvh(std::string_view text, const std::string& path_for_messages,
+                          const BvhReadOptions& options = {});
+
+// Reads the whole file into one buffer (io/common/text_file.h) and parses it.
+Result<BvhData> read_bvh(const std::string& path, const BvhReadOptions& options = {});
+
+}  // namespace motionmill::io

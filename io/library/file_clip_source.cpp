@@ -1,0 +1,113 @@
+#include "io/library/file_clip_source.h"
+
+#include <filesystem>
+#include <map>
+
+#include "engine/recover/recover.h"
+#include "io/bvh/bvh_reader.h"
+#include "io/common/text_file.h"
+#include "io/hdf5/sha256.h"
+#include "io/positions/positions.h"
+
+namespace motionmill::io {
+
+namespace {
+std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+}  // namespace
+
+std::string clip_name_of(const std::string& path) { return std::filesystem::path(path).stem().string(); }
+
+Result<FileClipSource> FileClipSource::create(std::vector<std::string> files, FileSourceOptions options) {
+  FileClipSource source;
+  source.options_ = std::move(options);
+  std::map<std::string, std::string> seen;
+  for (size_t i = 0; i < files.size(); ++i) {
+    const std::string name = clip_name_of(files[i]);
+    const std::string ext = lower_extension(files[i]);
+    if (ext != ".bvh" && ext != ".npy" && ext != ".csv") {
+      ErrorContext ctx;
+      ctx.file = files[i];
+      return Status(ErrorCode::kUnsupported, "unknown motion file type \"" + ext + "\" (expected .bvh, .npy or .csv)",
+                    std::move(ctx));
+    }
+    if ((ext == ".npy" || ext == ".csv") && !source.options_.positions_topology) {
+      ErrorContext ctx;
+      ctx.file = files[i];
+      return Status(ErrorCode::kConfig,
+                    "joint positions need a topology: set [source] skeleton (or --source-skeleton)", std::move(ctx));
+    }
+    auto [it, inserted] = seen.emplace(name, files[i]);
+    if (!inserted) {
+      return error(ErrorCode::kConfig, "two files have the clip name \"" + name + "\": " + it->second + " and " +
+                                           files[i] + " (clip names are file stems; rename one)");
+    }
+    source.tasks_.push_back({i, name, files[i]});
+  }
+  return source;
+}
+
+void FileClipSource::filter(const std::function<bool(size_t)>& keep) {
+  std::vector<ClipTask> kept;
+  for (ClipTask& t : tasks_) {
+    if (keep(t.index)) kept.push_back(std::move(t));
+  }
+  tasks_ = std::move(kept);
+}
+
+Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
+  MOTIONMILL_ASSIGN_OR_RETURN(std::string bytes, read_file(task.source));
+  LoadedClip clip;
+  clip.task = task;
+  clip.source_sha256 = sha256_hex(bytes);
+  clip.length_unit = options_.length_unit;
+  const std::string ext = lower_extension(task.source);
+  if (ext == ".bvh") {
+    MOTIONMILL_ASSIGN_OR_RETURN(BvhData bvh, parse_bvh(bytes, task.source));
+    clip.skeleton = std::move(bvh.skeleton);
+    clip.motion = std::move(bvh.motion);
+    clip.warnings = std::move(bvh.warnings);
+    return clip;
+  }
+  Result<PositionsData> positions = ext == ".npy" ? parse_npy(bytes, task.source) : parse_csv(bytes, task.source);
+  if (!positions.ok()) return std::move(positions).take_status();
+  const SkeletonDesc& topology = *options_.positions_topology;
+  if (positions->num_joints != static_cast<int>(topology.joints.size())) {
+    ErrorContext ctx;
+    ctx.file = task.source;
+    return Status(ErrorCode::kBadStructure,
+                  "has " + std::to_string(positions->num_joints) + " joints per frame, the topology " +
+                      options_.topology_path + " has " + std::to_string(topology.joints.size()),
+                  std::move(ctx));
+  }
+  if (positions->num_frames == 0) {
+    ErrorContext ctx;
+    ctx.file = task.source;
+    return Status(ErrorCode::kParse, "no frames", std::move(ctx));
+  }
+  // The first frame is the neutral pose F_0 (the seed's convention).
+  Result<RecoveredMotion> recovered = recover_rotations(topology, positions->positions, options_.positions_fps);
+  if (!recovered.ok()) return std::move(recovered).take_status().with_file(task.source);
+  clip.skeleton = std::move(recovered->skeleton);
+  clip.motion = std::move(recovered->motion);
+  double worst = 0;
+  JointIndex worst_joint = 0;
+  for (size_t j = 0; j < recovered->bone_length_variation.size(); ++j) {
+    if (recovered->bone_length_variation[j] > worst) {
+      worst = recovered->bone_length_variation[j];
+      worst_joint = static_cast<JointIndex>(j);
+    }
+  }
+  if (worst > 0.01) {
+    clip.warnings.push_back(task.source + ": warning: bone lengths vary by up to " +
+                            std::to_string(100.0 * worst) + "% over the clip (joint \"" +
+                            clip.skeleton.joint_name(worst_joint) +
+                            "\"); the neutral frame's lengths are used");
+  }
+  return clip;
+}
+
+}  // namespace motionmill::io

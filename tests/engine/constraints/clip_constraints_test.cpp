@@ -1,0 +1,198 @@
+#include "engine/constraints/clip_constraints.h"
+
+#include <gtest/gtest.h>
+
+#include <numeric>
+
+#include "engine/math/so3.h"
+#include "engine/motion/motion.h"
+
+namespace motionmill {
+namespace {
+
+// hips -> (l_leg -> l_foot -> l_toe), (r_leg -> r_foot -> r_toe), chest -> (l_hand, r_hand). Y up.
+Skeleton body() {
+  SkeletonDesc d;
+  d.joints = {{"hips", "", Vec3(0, 1, 0), {}},         {"l_leg", "hips", Vec3(0.1, -0.5, 0), {}},
+              {"l_foot", "l_leg", Vec3(0, -0.4, 0), {}}, {"l_toe", "l_foot", Vec3(0, -0.05, 0.1), {}},
+              {"r_leg", "hips", Vec3(-0.1, -0.5, 0), {}}, {"r_foot", "r_leg", Vec3(0, -0.4, 0), {}},
+              {"r_toe", "r_foot", Vec3(0, -0.05, 0.1), {}}, {"chest", "hips", Vec3(0, 0.5, 0), {}},
+              {"l_hand", "chest", Vec3(0.5, 0, 0), {}},   {"r_hand", "chest", Vec3(-0.5, 0, 0), {}}};
+  d.joints[3].end_site = Vec3(0, -0.05, 0.05);  // the lowest rest point: y = 0
+  return std::move(build_skeleton(d)).value();
+}
+
+struct Fixture {
+  Skeleton s = body();
+  Motion m;
+  Poses poses;
+  std::vector<JointIndex> identity = std::vector<JointIndex>(10);
+  ConstraintContext ctx;
+  Fixture() {
+    m = make_rest_motion(s, 40, 30);
+    for (long long f = 0; f < 40; ++f) {
+      m.root_translations[static_cast<size_t>(f)] = Vec3(0.02 * static_cast<double>(f), 1.0, 0);
+      m.rotation(f, 7) = so3_exp(Vec3(0, 0.05 * static_cast<double>(f), 0));
+    }
+    poses = compute_poses(s, m);
+    std::iota(identity.begin(), identity.end(), 0);
+    ctx.target = &s;
+    ctx.unconstrained_target = &poses;
+    ctx.reference = &poses;
+    ctx.reference_of_target = identity;
+    ctx.blend_frames = 4;
+  }
+};
+
+TEST(SpanRamp, EasesInAndOutSmoothly) {
+  EXPECT_EQ(span_ramp(10, 10, 20, 4), 1.0);
+  EXPECT_EQ(span_ramp(20, 10, 20, 4), 1.0);
+  EXPECT_EQ(span_ramp(5, 10, 20, 4), 0.0);
+  EXPECT_EQ(span_ramp(25, 10, 20, 4), 0.0);
+  double prev = 0;
+  for (long long f = 6; f <= 10; ++f) {
+    const double w = span_ramp(f, 10, 20, 4);
+    EXPECT_GT(w, prev) << f;
+    EXPECT_DOUBLE_EQ(w, span_ramp(30 - f, 10, 20, 4)) << "symmetric " << f;
+    prev = w;
+  }
+  // smoothstep(1 - d / 5) at d = 1..4
+  EXPECT_DOUBLE_EQ(span_ramp(9, 10, 20, 4), 0.896);
+  EXPECT_DOUBLE_EQ(span_ramp(6, 10, 20, 4), 0.104);
+  EXPECT_DOUBLE_EQ(ease_smoothstep(0.5), 0.5);
+  EXPECT_EQ(span_ramp(9, 10, 20, 0), 0.0);
+}
+
+TEST(ClipConstraints, PinRampsWeightAndTargetOutsideItsSpan) {
+  Fixture fx;
+  Constraint pin;
+  pin.type = ConstraintType::kPin;
+  pin.joints = {8};
+  pin.first = 10;
+  pin.last = 14;
+  pin.weight = 50;
+  pin.point = Vec3(1, 2, 3);
+  Result<ClipConstraints> cc = ClipConstraints::build({pin}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  EXPECT_EQ(cc->num_frames(), 40);
+  EXPECT_EQ(cc->num_active_frames(), 13);
+  EXPECT_EQ(cc->max_rows(), 3);
+  for (long long f = 0; f < 40; ++f) EXPECT_EQ(cc->active(f), f >= 6 && f <= 18) << f;
+  for (long long f = 10; f <= 14; ++f) {
+    ASSERT_EQ(cc->terms(f).size(), 1u);
+    EXPECT_EQ(cc->terms(f)[0].weight, 50);
+    EXPECT_EQ(cc->terms(f)[0].target, Vec3(1, 2, 3));
+  }
+  const FrameTerm t = cc->terms(8)[0];
+  EXPECT_DOUBLE_EQ(t.ramp, span_ramp(8, 10, 14, 4));
+  EXPECT_DOUBLE_EQ(t.weight, 50 * t.ramp);
+  const Vec3 x = fx.poses.position(8, 8);
+  EXPECT_LT((t.target - (x + t.ramp * (Vec3(1, 2, 3) - x))).norm(), 1e-15);
+}
+
+TEST(ClipConstraints, PlantHoldsTheMeanHorizontalPositionAtRestClearance) {
+  Fixture fx;
+  fx.ctx.floor_height = 0.25;
+  Constraint plant;
+  plant.type = ConstraintType::kPlant;
+  plant.joints = {2};
+  plant.first = 5;
+  plant.last = 15;
+  Result<ClipConstraints> cc = ClipConstraints::build({plant}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  Vec3 mean = Vec3::Zero();
+  for (long long f = 5; f <= 15; ++f) mean += fx.poses.position(f, 2);
+  mean /= 11;
+  // l_foot rest height 0.1; lowest rest point 0 (the toe's end site): clearance 0.1.
+  const Vec3 expected(mean.x(), 0.25 + 0.1, mean.z());
+  for (long long f = 5; f <= 15; ++f) EXPECT_LT((cc->terms(f)[0].target - expected).norm(), 1e-12);
+  const std::vector<double> clear = rest_clearances(fx.s, Axis::kY);
+  EXPECT_NEAR(clear[2], 0.1, 1e-12);
+  EXPECT_NEAR(clear[3], 0.05, 1e-12);
+}
+
+TEST(ClipConstraints, TouchTargetsSitAroundTheUnconstrainedMidpoint) {
+  Fixture fx;
+  Constraint touch;
+  touch.type = ConstraintType::kTouch;
+  touch.joints = {8, 9};
+  touch.first = 0;
+  touch.last = 39;
+  Result<ClipConstraints> cc = ClipConstraints::build({touch}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  for (long long f : {0LL, 17LL, 39LL}) {
+    const auto terms = cc->terms(f);
+    ASSERT_EQ(terms.size(), 2u);
+    const Vec3 a = fx.poses.position(f, 8), b = fx.poses.position(f, 9);
+    // Reference = the same poses: the targets are the joints themselves.
+    EXPECT_LT((terms[0].target - a).norm(), 1e-12);
+    EXPECT_LT((terms[1].target - b).norm(), 1e-12);
+  }
+  touch.distance = 0.2;
+  cc = ClipConstraints::build({touch}, fx.ctx);
+  ASSERT_TRUE(cc.ok());
+  const Vec3 a = fx.poses.position(3, 8), b = fx.poses.position(3, 9);
+  const Vec3 mid = 0.5 * (a + b), u = (b - a).normalized();
+  EXPECT_LT((cc->terms(3)[0].target - (mid - 0.1 * u)).norm(), 1e-12);
+  EXPECT_LT((cc->terms(3)[1].target - (mid + 0.1 * u)).norm(), 1e-12);
+  // Meeting at the mapped reference point.
+  std::vector<Vec3> mapped(fx.poses.positions.size());
+  for (size_t i = 0; i < mapped.size(); ++i) mapped[i] = fx.poses.positions[i] + Vec3(0, 0, 1);
+  fx.ctx.reference_mapped_positions = mapped;
+  touch.distance = 0.0;
+  touch.meet_at_reference = true;
+  cc = ClipConstraints::build({touch}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  EXPECT_LT((cc->terms(3)[0].target - (mid + Vec3(0, 0, 1))).norm(), 1e-12);
+  EXPECT_LT((cc->terms(3)[1].target - (mid + Vec3(0, 0, 1))).norm(), 1e-12);
+}
+
+TEST(ClipConstraints, FloorIsOneSidedAtRestClearance) {
+  Fixture fx;
+  fx.ctx.floor_height = -1.0;
+  Constraint floor;
+  floor.type = ConstraintType::kFloor;
+  floor.joints = {3};
+  floor.first = 0;
+  floor.last = 39;
+  Result<ClipConstraints> cc = ClipConstraints::build({floor}, fx.ctx);
+  ASSERT_TRUE(cc.ok());
+  const FrameTerm& t = cc->terms(0)[0];
+  EXPECT_EQ(t.kind, TermKind::kAbove);
+  EXPECT_EQ(t.normal, Vec3::UnitY());
+  EXPECT_NEAR(t.level, -1.0 + 0.05, 1e-12);
+  EXPECT_EQ(cc->max_rows(), 1);
+}
+
+TEST(ClipConstraints, RejectsBadConstraintsWithClearMessages) {
+  Fixture fx;
+  Constraint c;
+  c.type = ConstraintType::kTouch;
+  c.joints = {8};
+  Status st = ClipConstraints::build({c}, fx.ctx).status();
+  EXPECT_NE(st.message().find("touch needs 2 joint(s), got 1"), std::string::npos) << st.message();
+  c.joints = {8, 9};
+  c.first = 30;
+  c.last = 45;
+  st = ClipConstraints::build({c}, fx.ctx).status();
+  EXPECT_NE(st.message().find("constraint 0 (touch l_hand+r_hand frames [30, 45])"), std::string::npos) << st.message();
+  EXPECT_NE(st.message().find("< 40"), std::string::npos) << st.message();
+  c.last = 35;
+  c.weight = -1;
+  st = ClipConstraints::build({c}, fx.ctx).status();
+  EXPECT_NE(st.message().find("weight"), std::string::npos) << st.message();
+  c.weight = 1;
+  std::vector<JointIndex> unmapped(10, kNoParent);
+  fx.ctx.reference_of_target = unmapped;
+  st = ClipConstraints::build({c}, fx.ctx).status();
+  EXPECT_NE(st.message().find("distance = reference needs both joints mapped"), std::string::npos) << st.message();
+  c.distance = 0.0;
+  EXPECT_TRUE(ClipConstraints::build({c}, fx.ctx).ok());
+  fx.ctx.blend_frames = -1;
+  EXPECT_FALSE(ClipConstraints::build({c}, fx.ctx).ok());
+  EXPECT_EQ(constraint_type_from_name("plant"), ConstraintType::kPlant);
+  EXPECT_FALSE(constraint_type_from_name("glue").has_value());
+}
+
+}  // namespace
+}  // namespace motionmill

@@ -1,0 +1,147 @@
+// Retargeting real clips (tests/data/bvh): identity on every fixture, and the CMU
+// jumping-jacks clip onto the cgspeed CMU skeleton and back.
+
+#include <gtest/gtest.h>
+
+#include "engine/math/so3.h"
+#include "io/bvh/bvh_reader.h"
+#include "io/config/rig_file.h"
+#include "tests/engine/retarget/humanoid_fixture.h"
+#include "tests/engine/retarget/retarget_helpers.h"
+
+namespace motionmill {
+namespace {
+
+Result<io::BvhData> read_fixture(const std::string& path) {
+  io::BvhReadOptions options;
+  options.ignore_non_root_positions = path.find("nonstd_") != std::string::npos;
+  return io::read_bvh(path, options);
+}
+
+TEST(BvhRetarget, IdentityOnEveryFixture) {
+  const std::vector<std::string> files = test::bvh_fixture_files();
+  if (files.empty()) GTEST_SKIP() << "no BVH fixtures (tests/data/bvh or $MOTIONMILL_BVH_DIR)";
+  for (const std::string& path : files) {
+    SCOPED_TRACE(path);
+    Result<io::BvhData> bvh = read_fixture(path);
+    ASSERT_TRUE(bvh.ok()) << bvh.status().to_string();
+    const Skeleton& s = bvh->skeleton;
+    const Motion clip = slice_motion(bvh->motion, {0, std::min<long long>(200, bvh->motion.num_frames())});
+    const std::vector<Vec3> x = test::positions_of(s, clip);
+    const double height = std::max(skeleton_size(s), 1e-12);
+    RetargetOptions options;
+    // Tiny fixtures (2 joints) have no measurable leg: copy the root there.
+    if (!(leg_length(s) > 0.0)) options.root.kind = RootMode::Kind::kCopy;
+    const test::RetargetRun run = test::run_retarget(s, clip, s, options);
+    EXPECT_LE(test::max_distance(run.poses.positions, x), 1e-9 * height);
+    EXPECT_EQ(run.motion.has_joint_translations(), clip.has_joint_translations() &&
+                                                       std::count(clip.translation_animated.begin(),
+                                                                  clip.translation_animated.end(), 1) > 0);
+  }
+}
+
+// The two CMU skeletons share one structure (31 joints, same parents, other names, other
+// proportions, arms down vs arms out at rest). The rigs pair them joint by joint through
+// canonical keys (own keys where the canonical set has none).
+std::pair<Rig, Rig> cmu_rigs(const Skeleton& ad, const Skeleton& cg) {
+  const std::vector<std::pair<std::string, std::string>> canonical = {
+      {"LeftUpLeg", "LeftUpperLeg"},   {"LeftLeg", "LeftLowerLeg"},   {"LeftFoot", "LeftFoot"},
+      {"LeftToeBase", "LeftToes"},     {"RightUpLeg", "RightUpperLeg"}, {"RightLeg", "RightLowerLeg"},
+      {"RightFoot", "RightFoot"},      {"RightToeBase", "RightToes"}, {"LowerBack", "Spine"},
+      {"Spine", "Chest"},              {"Spine1", "UpperChest"},      {"Neck1", "UpperNeck"},
+      {"LeftShoulder", "LeftShoulder"}, {"LeftArm", "LeftUpperArm"},  {"LeftForeArm", "LeftLowerArm"},
+      {"RightShoulder", "RightShoulder"}, {"RightArm", "RightUpperArm"}, {"RightForeArm", "RightLowerArm"}};
+  Rig a, c;
+  a.name = "cmu_animated_drawings";
+  c.name = "cmu_cgspeed";
+  for (JointIndex j = 0; j < cg.num_joints(); ++j) {
+    std::string key = cg.joint_name(j);
+    const auto it = std::find_if(canonical.begin(), canonical.end(),
+                                 [&key](const auto& entry) { return entry.first == key; });
+    if (it != canonical.end()) key = it->second;
+    a.map.emplace_back(key, ad.joint_name(j));
+    c.map.emplace_back(key, cg.joint_name(j));
+  }
+  return {a, c};
+}
+
+TEST(BvhRetarget, CmuJumpingJacksOntoCgspeedSkeletonAndBack) {
+  const std::string dir = test::bvh_fixture_dir();
+  if (dir.empty()) GTEST_SKIP() << "no BVH fixtures (tests/data/bvh or $MOTIONMILL_BVH_DIR)";
+  Result<io::BvhData> jacks = read_fixture(dir + "/cmu_14_14_jumpingjacks_30fps_adcmu.bvh");
+  Result<io::BvhData> walk = read_fixture(dir + "/cmu_12_01_walk_cgspeed.bvh");
+  ASSERT_TRUE(jacks.ok()) << jacks.status().to_string();
+  ASSERT_TRUE(walk.ok()) << walk.status().to_string();
+  const Skeleton& ad = jacks->skeleton;
+  const Skeleton& cg = walk->skeleton;
+  ASSERT_EQ(ad.num_joints(), cg.num_joints());
+  for (JointIndex j = 0; j < ad.num_joints(); ++j) ASSERT_EQ(ad.parent(j), cg.parent(j)) << j;
+  const auto [ad_rig, cg_rig] = cmu_rigs(ad, cg);
+  const Motion& clip = jacks->motion;
+
+  const test::RetargetRun there = test::run_retarget(ad, clip, cg, {}, &ad_rig, &cg_rig);
+  EXPECT_EQ(there.plan.mapping.num_mapped(), 31);
+  EXPECT_GT(there.plan.leg_ratio, 0.8);
+  EXPECT_LT(there.plan.leg_ratio, 1.25);
+  EXPECT_LE(there.metrics.max_bone_length_error, 1e-12);
+  EXPECT_LE(there.metrics.max_direction_error_deg, 1e-6);
+  EXPECT_NEAR(there.metrics.root_height_ratio, there.plan.leg_ratio, 1e-9);
+  // The arms-down rest of one rig and the arms-out rest of the other are aligned.
+  const JointIndex arm = *cg.find("LeftArm");
+  EXPECT_GT(angle_between(there.plan.retarget_pose_global[static_cast<size_t>(arm)], Quat::Identity()), 1.0);
+
+  // Back, on the same floor (the ground of the original clip, moved into the back trip's
+  // target world should the guessed up axes differ).
+  const Quat back_world = rotation_between(Vec3::Unit(axis_index(cg.up_axis())), Vec3::Unit(axis_index(ad.up_axis())));
+  Vec3 origin = there.ground.first_root;
+  origin[axis_index(cg.up_axis())] = there.ground.reference_floor;
+  origin = back_world * origin;
+  const ClipGround back_ground{origin[axis_index(ad.up_axis())], origin};
+  const test::RetargetRun back = test::run_retarget(cg, there.motion, ad, {}, &cg_rig, &ad_rig, &back_ground);
+  const std::vector<Vec3> x = test::positions_of(ad, clip);
+  const double height = skeleton_height(ad);
+  EXPECT_LE(test::max_distance(back.poses.positions, x), 1e-3 * height);
+  RecordProperty("round_trip_error_over_height", std::to_string(test::max_distance(back.poses.positions, x) / height));
+}
+
+// The same pairing through the shipped rig presets (configs/rigs), when they exist.
+TEST(BvhRetarget, CmuJumpingJacksThroughRigPresets) {
+  const std::string dir = test::bvh_fixture_dir();
+  const std::string ad_path = test::source_path("configs/rigs/cmu_adcmu.toml");
+  const std::string cg_path = test::source_path("configs/rigs/cmu.toml");
+  if (dir.empty() || !std::filesystem::exists(ad_path) || !std::filesystem::exists(cg_path))
+    GTEST_SKIP() << "no BVH fixtures or rig presets";
+  Result<io::BvhData> jacks = read_fixture(dir + "/cmu_14_14_jumpingjacks_30fps_adcmu.bvh");
+  Result<io::BvhData> walk = read_fixture(dir + "/cmu_12_01_walk_cgspeed.bvh");
+  Result<Rig> ad_rig = io::load_rig(ad_path);
+  Result<Rig> cg_rig = io::load_rig(cg_path);
+  ASSERT_TRUE(jacks.ok() && walk.ok());
+  ASSERT_TRUE(ad_rig.ok()) << ad_rig.status().to_string();
+  ASSERT_TRUE(cg_rig.ok()) << cg_rig.status().to_string();
+  const Skeleton& ad = jacks->skeleton;
+  const Skeleton& cg = walk->skeleton;
+  RetargetOptions copy;
+  copy.root.kind = RootMode::Kind::kCopy;  // the round trip then needs no shared floor
+  const test::RetargetRun there = test::run_retarget(ad, jacks->motion, cg, copy, &*ad_rig, &*cg_rig);
+  const test::RetargetRun back = test::run_retarget(cg, there.motion, ad, copy, &*cg_rig, &*ad_rig);
+  EXPECT_LE(there.metrics.max_bone_length_error, 1e-12);
+  const std::vector<Vec3> x = test::positions_of(ad, jacks->motion);
+  const double height = skeleton_height(ad);
+  const JointMapping& m = back.plan.mapping;
+  int checked = 0;
+  for (JointIndex j = 0; j < ad.num_joints(); ++j) {
+    // Body joints mapped both ways whose whole chain is mapped too (an unmapped joint
+    // above keeps its rest rotation, so what hangs below it cannot come back).
+    bool chain_mapped = true;
+    for (JointIndex a : ad.chain_to(j)) chain_mapped = chain_mapped && m.is_mapped(a);
+    if (!chain_mapped) continue;
+    ++checked;
+    for (long long f = 0; f < jacks->motion.num_frames(); ++f)
+      ASSERT_LE((back.poses.position(f, j) - x[static_cast<size_t>(f * ad.num_joints() + j)]).norm(), 1e-3 * height)
+          << "frame " << f << " joint " << ad.joint_name(j);
+  }
+  EXPECT_GE(checked, 15);
+}
+
+}  // namespace
+}  // namespace motionmill

@@ -1,0 +1,282 @@
+// Plan + transfer + metrics on synthetic humanoids: identity, the seed's scaled target,
+// rest alignment, root modes, up-axis change, ground estimate, sharding, bad input.
+
+#include "engine/retarget/transfer.h"
+
+#include <gtest/gtest.h>
+
+#include "engine/retarget/target_scale.h"
+#include "tests/engine/retarget/humanoid_fixture.h"
+#include "tests/engine/retarget/retarget_helpers.h"
+
+namespace motionmill {
+namespace {
+
+using test::make_humanoid;
+using test::make_humanoid_motion;
+using test::max_distance;
+using test::positions_of;
+using test::run_retarget;
+
+RetargetOptions with_root(RootMode::Kind kind, RestAlignment align = RestAlignment::kBoneDirection) {
+  RetargetOptions o;
+  o.root.kind = kind;
+  o.rest_alignment = align;
+  return o;
+}
+
+TEST(Transfer, IdentityReproducesTheClip) {
+  for (const bool static_root : {false, true}) {
+    const Skeleton body = make_humanoid(static_root);
+    const double height = skeleton_height(body);
+    const Motion clip = make_humanoid_motion(body, 7, 50);
+    const std::vector<Vec3> x = positions_of(body, clip);
+    for (const auto kind : {RootMode::Kind::kLegRatio, RootMode::Kind::kCopy}) {
+      for (const auto align : {RestAlignment::kBoneDirection, RestAlignment::kNone}) {
+        SCOPED_TRACE(std::string(static_root ? "static root" : "moving root") + ", mode " +
+                     std::to_string(int(kind)) + ", align " + std::to_string(int(align)));
+        const test::RetargetRun run = run_retarget(body, clip, body, with_root(kind, align));
+        EXPECT_DOUBLE_EQ(run.plan.leg_ratio, 1.0);
+        EXPECT_LE(max_distance(run.poses.positions, x), 1e-9 * height);
+        EXPECT_EQ(run.motion.has_joint_translations(), static_root);
+        if (static_root) {
+          EXPECT_EQ(run.plan.target_translated[1], 1);
+          EXPECT_EQ(run.motion.translation_animated[1], 1);
+        }
+        EXPECT_LE(run.metrics.max_bone_length_error, 1e-12);
+        EXPECT_LE(run.metrics.max_direction_error_deg, 1e-6);
+        EXPECT_NEAR(run.metrics.root_height_ratio, 1.0, 1e-9);
+      }
+    }
+  }
+}
+
+TEST(Transfer, FirstFrameNeutralStillReproducesTheClip) {
+  const Skeleton body = make_humanoid();
+  const Motion clip = make_humanoid_motion(body, 5, 20);
+  RetargetOptions options;
+  options.reference_neutral_first_frame = true;
+  const test::RetargetRun run = run_retarget(body, clip, body, options);
+  EXPECT_LE(max_distance(run.poses.positions, positions_of(body, clip)), 1e-9 * skeleton_height(body));
+  // The plan's neutral is frame 0.
+  const Poses ref = compute_poses(body, clip);
+  EXPECT_TRUE(test::quat_near(run.plan.reference_neutral_global[3], ref.global_rotation(0, 3), 1e-12));
+}
+
+// The seed's case: same structure, other lengths. Bone lengths are the target's at every
+// frame and every mapped bone points exactly like the reference's.
+TEST(Transfer, ScaledTargetKeepsLengthsAndDirections) {
+  const Skeleton ref = make_humanoid();
+  ScaleSpec spec;
+  spec.entries = {{"arms", 1.4}, {"legs", 0.8}};
+  Result<Skeleton> scaled = scale_skeleton(ref, nullptr, spec);
+  ASSERT_TRUE(scaled.ok()) << scaled.status().to_string();
+  const Skeleton& target = *scaled;
+  const Motion clip = make_humanoid_motion(ref, 21, 60);
+  for (const auto align : {RestAlignment::kNone, RestAlignment::kBoneDirection}) {
+    SCOPED_TRACE("align " + std::to_string(int(align)));
+    const test::RetargetRun run = run_retarget(ref, clip, target, with_root(RootMode::Kind::kLegRatio, align));
+    for (long long f = 0; f < clip.num_frames(); ++f) {
+      for (JointIndex k = 1; k < target.num_joints(); ++k) {
+        const JointIndex p = target.parent(k);
+        const Vec3 t_bone = run.poses.position(f, k) - run.poses.position(f, p);
+        const Vec3 r_bone = run.reference_poses.position(f, k) - run.reference_poses.position(f, p);
+        EXPECT_NEAR(t_bone.norm(), target.offset(k).norm(), 1e-12);
+        const double deg = std::atan2(t_bone.cross(r_bone).norm(), t_bone.dot(r_bone)) * 180.0 / M_PI;
+        EXPECT_LE(deg, 1e-6) << "frame " << f << " joint " << target.joint_name(k);
+      }
+    }
+    EXPECT_LE(run.metrics.max_bone_length_error, 1e-12);
+    EXPECT_LE(run.metrics.max_direction_error_deg, 1e-6);
+    EXPECT_EQ(run.metrics.max_direction_error_deg_per_frame.size(), 60u);
+    // The pelvis is the translated root: its height above the floor scales by the leg ratio.
+    EXPECT_NEAR(run.plan.leg_ratio, (0.93 - 0.2 * 0.82) / 0.93, 1e-12);
+    EXPECT_NEAR(run.metrics.root_height_ratio, run.plan.leg_ratio, 1e-9);
+  }
+}
+
+// Arms rotated 45 degrees down in the target's rest offsets (an A-pose): rest alignment
+// brings them back, "none" (copying local rotations) does not.
+TEST(Transfer, RestAlignmentHandlesAPoseTarget) {
+  const Skeleton ref = make_humanoid();
+  SkeletonDesc desc = ref.to_desc();
+  desc.name = "apose";
+  for (const char* side : {"Left", "Right"}) {
+    const JointIndex upper = *ref.find(std::string(side) + "UpperArm");
+    const double sign = std::string(side) == "Left" ? -1.0 : 1.0;
+    const Quat down(Eigen::AngleAxisd(sign * M_PI / 4, Vec3::UnitZ()));
+    for (JointIndex j = upper + 1; j < ref.num_joints(); ++j) {
+      if (!ref.is_ancestor_or_self(upper, j)) continue;
+      JointDesc& jd = desc.joints[static_cast<size_t>(j)];
+      jd.offset = down * jd.offset;
+      if (jd.end_site) jd.end_site = down * *jd.end_site;
+    }
+  }
+  const Skeleton apose = test::build_or_die(desc);
+  const Motion clip = make_humanoid_motion(ref, 33, 40);
+  const std::vector<Vec3> x = positions_of(ref, clip);
+  const double height = skeleton_height(ref);
+
+  const test::RetargetRun aligned = run_retarget(ref, clip, apose);
+  EXPECT_LE(max_distance(aligned.poses.positions, x), 1e-6 * height);
+  const JointIndex upper = *apose.find("LeftUpperArm");
+  EXPECT_TRUE(test::quat_near(aligned.plan.retarget_pose_global[static_cast<size_t>(upper)],
+                              Quat(Eigen::AngleAxisd(M_PI / 4, Vec3::UnitZ())), 1e-12));
+  EXPECT_LE(aligned.metrics.max_direction_error_deg, 1e-6);
+
+  const test::RetargetRun copied = run_retarget(ref, clip, apose, with_root(RootMode::Kind::kLegRatio, RestAlignment::kNone));
+  EXPECT_GT(max_distance(copied.poses.positions, x), 0.05 * height);
+  EXPECT_GT(copied.metrics.max_direction_error_deg, 40.0);
+}
+
+TEST(Transfer, CopyRootKeepsTranslationExactly) {
+  const Skeleton ref = make_humanoid();
+  ScaleSpec spec;
+  spec.default_factor = 0.5;
+  const Skeleton target = *scale_skeleton(ref, nullptr, spec);
+  const Motion clip = make_humanoid_motion(ref, 2, 30);
+  const test::RetargetRun run = run_retarget(ref, clip, target, with_root(RootMode::Kind::kCopy));
+  for (long long f = 0; f < clip.num_frames(); ++f)
+    EXPECT_EQ(run.motion.root_translations[static_cast<size_t>(f)], clip.root_translations[static_cast<size_t>(f)]);
+}
+
+TEST(Transfer, LegRatioScalesHeightAndDisplacement) {
+  const Skeleton ref = make_humanoid();
+  ScaleSpec spec;
+  spec.entries = {{"legs", 0.5}};
+  const Skeleton target = *scale_skeleton(ref, nullptr, spec);
+  // Legs 0.82 -> 0.41 long: leg length 0.93 -> 0.52.
+  const double ratio = 0.52 / 0.93;
+  Motion clip = make_rest_motion(ref, 3, 30.0);
+  clip.root_translations = {Vec3(1.0, 0.93, 2.0), Vec3(1.5, 1.13, 2.0), Vec3(0.0, 0.73, 4.0)};
+  ClipGround ground;
+  ground.reference_floor = 0.1;
+  ground.first_root = Vec3(1.0, 123.0, 2.0);  // its height is ignored: the floor is the origin
+  const test::RetargetRun run =
+      run_retarget(ref, clip, target, with_root(RootMode::Kind::kLegRatio), nullptr, nullptr, &ground);
+  EXPECT_NEAR(run.plan.leg_ratio, ratio, 1e-12);
+  const std::vector<Vec3> expected = {Vec3(1.0, 0.1 + 0.83 * ratio, 2.0), Vec3(1.0 + 0.5 * ratio, 0.1 + 1.03 * ratio, 2.0),
+                                      Vec3(1.0 - ratio, 0.1 + 0.63 * ratio, 2.0 + 2.0 * ratio)};
+  for (size_t f = 0; f < 3; ++f) EXPECT_LE((run.motion.root_translations[f] - expected[f]).norm(), 1e-12) << f;
+
+  // Estimated ground on the rest pose: the toe tips at root height - 0.93.
+  const ClipGround estimated = estimate_ground(run.plan, clip, run.reference_poses);
+  EXPECT_NEAR(estimated.reference_floor, 0.73 - 0.93, 1e-12);
+  EXPECT_TRUE(estimated.first_root.isApprox(Vec3(1.0, 0.93, 2.0)));
+
+  // Axis scale: component-wise about the same origin.
+  RetargetOptions axis = with_root(RootMode::Kind::kAxisScale);
+  axis.root.axis_scale = Vec3(2.0, 0.5, 1.0);
+  const test::RetargetRun scaled = run_retarget(ref, clip, target, axis, nullptr, nullptr, &ground);
+  EXPECT_LE((scaled.motion.root_translations[1] - Vec3(2.0, 0.1 + 0.515, 2.0)).norm(), 1e-12);
+  EXPECT_LE((scaled.motion.root_translations[2] - Vec3(-1.0, 0.1 + 0.315, 4.0)).norm(), 1e-12);
+}
+
+TEST(Transfer, EstimateGroundIgnoresAFewBadFrames) {
+  const Skeleton ref = make_humanoid();
+  Motion clip = make_rest_motion(ref, 200, 30.0);
+  for (auto& t : clip.root_translations) t = Vec3(0, 0.93 + 0.25, 0);
+  clip.root_translations[17].y() = -50.0;  // one glitched frame
+  const Poses poses = compute_poses(ref, clip);
+  Result<JointMapping> m = map_joints(ref, nullptr, ref, nullptr);
+  Result<RetargetPlan> plan = build_plan(ref, ref, *m, {}, &clip);
+  ASSERT_TRUE(plan.ok());
+  EXPECT_NEAR(estimate_ground(*plan, clip, poses).reference_floor, 0.25, 1e-12);
+}
+
+TEST(Transfer, StaticRootReferenceOntoMovingRootTarget) {
+  // Reference carries the body on Hips under a static Root; the target's Hips is its root.
+  const Skeleton ref = make_humanoid(true), target = make_humanoid(false);
+  const Motion clip = make_humanoid_motion(ref, 4, 30);
+  const test::RetargetRun run = run_retarget(ref, clip, target, with_root(RootMode::Kind::kCopy));
+  EXPECT_FALSE(run.motion.has_joint_translations());
+  std::vector<Vec3> x = positions_of(ref, clip);
+  double worst = 0;
+  for (long long f = 0; f < clip.num_frames(); ++f)
+    for (JointIndex k = 0; k < target.num_joints(); ++k)
+      worst = std::max(worst, (run.poses.position(f, k) - x[static_cast<size_t>(f * ref.num_joints() + k + 1)]).norm());
+  EXPECT_LE(worst, 1e-9);
+}
+
+TEST(Transfer, UpAxisChangeRotatesTheReferenceWorld) {
+  const Skeleton ref = make_humanoid();
+  const Quat w(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()));  // Y-up -> Z-up
+  SkeletonDesc desc = ref.to_desc();
+  desc.name = "zup";
+  desc.up_axis = Axis::kZ;
+  for (JointDesc& j : desc.joints) {
+    j.offset = w * j.offset;
+    if (j.end_site) j.end_site = w * *j.end_site;
+  }
+  const Skeleton zup = test::build_or_die(desc);
+  const Motion clip = make_humanoid_motion(ref, 8, 30);
+  const std::vector<Vec3> x = positions_of(ref, clip);
+  // (Only with rest alignment: "none" copies local rotations, which needs identical rest
+  // offsets, and these are rotated.)
+  for (const auto align : {RestAlignment::kBoneDirection}) {
+    const test::RetargetRun run = run_retarget(ref, clip, zup, with_root(RootMode::Kind::kLegRatio, align));
+    EXPECT_TRUE(test::quat_near(run.plan.world_from_reference, w, 1e-15));
+    double worst = 0;
+    for (size_t i = 0; i < x.size(); ++i) worst = std::max(worst, (run.poses.positions[i] - w * x[i]).norm());
+    EXPECT_LE(worst, 1e-9) << "align " << int(align);
+    EXPECT_NEAR(run.metrics.root_height_ratio, 1.0, 1e-9);
+  }
+}
+
+TEST(Transfer, ShardedRangesEqualOneRangeBitForBit) {
+  const Skeleton ref = make_humanoid(true);
+  ScaleSpec spec;
+  spec.entries = {{"arms", 1.3}};
+  const Skeleton target = *scale_skeleton(ref, nullptr, spec);
+  const Motion clip = make_humanoid_motion(ref, 12, 37);
+  const test::RetargetRun whole = run_retarget(ref, clip, target);
+  Motion sharded = make_target_motion(whole.plan, clip);
+  for (const FrameRange r : {FrameRange{20, 17}, FrameRange{0, 5}, FrameRange{5, 15}})
+    ASSERT_TRUE(transfer(whole.plan, clip, whole.reference_poses, whole.ground, r, sharded).ok());
+  ASSERT_EQ(sharded.local_rotations.size(), whole.motion.local_rotations.size());
+  for (size_t i = 0; i < sharded.local_rotations.size(); ++i)
+    ASSERT_EQ(sharded.local_rotations[i].coeffs(), whole.motion.local_rotations[i].coeffs()) << i;
+  EXPECT_EQ(sharded.root_translations, whole.motion.root_translations);
+  EXPECT_EQ(sharded.joint_translations, whole.motion.joint_translations);
+}
+
+TEST(Transfer, RejectsMismatchedSizes) {
+  const Skeleton ref = make_humanoid(true);
+  const Motion clip = make_humanoid_motion(ref, 1, 10);
+  const test::RetargetRun run = run_retarget(ref, clip, ref);
+  Motion out = make_rest_motion(ref, 10, 30.0);  // no joint_translations, but Hips is translated
+  Status s = transfer(run.plan, clip, run.reference_poses, run.ground, {0, 10}, out);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("make_target_motion"), std::string::npos) << s.to_string();
+  out = make_target_motion(run.plan, clip);
+  EXPECT_FALSE(transfer(run.plan, clip, run.reference_poses, run.ground, {5, 6}, out).ok());
+  Poses short_poses = run.reference_poses;
+  short_poses.positions.pop_back();
+  EXPECT_FALSE(transfer(run.plan, clip, short_poses, run.ground, {0, 10}, out).ok());
+  Motion wrong = make_target_motion(run.plan, slice_motion(clip, {0, 9}));
+  EXPECT_FALSE(transfer(run.plan, clip, run.reference_poses, run.ground, {0, 9}, wrong).ok());
+  EXPECT_TRUE(transfer(run.plan, clip, run.reference_poses, run.ground, {3, 0}, out).ok());
+}
+
+TEST(BuildPlan, RejectsBadOptionsAndMappings) {
+  const Skeleton ref = make_humanoid();
+  Result<JointMapping> m = map_joints(ref, nullptr, ref, nullptr);
+  ASSERT_TRUE(m.ok());
+  RetargetOptions first;
+  first.reference_neutral_first_frame = true;
+  EXPECT_FALSE(build_plan(ref, ref, *m, first, nullptr).ok());
+  RetargetOptions axis = with_root(RootMode::Kind::kAxisScale);
+  axis.root.axis_scale = Vec3(1, 0, 1);
+  EXPECT_FALSE(build_plan(ref, ref, *m, axis, nullptr).ok());
+  JointMapping bad = *m;
+  bad.reference_of_target[3] = 99;
+  Result<RetargetPlan> p = build_plan(ref, ref, bad, {}, nullptr);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.status().message().find("\"Neck\" maps to reference joint 99"), std::string::npos)
+      << p.status().message();
+  bad.reference_of_target.pop_back();
+  EXPECT_FALSE(build_plan(ref, ref, bad, {}, nullptr).ok());
+}
+
+}  // namespace
+}  // namespace motionmill

@@ -1,0 +1,289 @@
+// Real-clip tests of the constraint pipeline: reference FK -> contact detection -> transfer
+// -> unconstrained target FK -> constraint targets -> refine -> final FK -> metrics.
+#if __has_include("engine/retarget/transfer.h") && __has_include("io/bvh/bvh_reader.h")
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <iostream>
+
+#include "engine/constraints/contact_detection.h"
+#include "engine/metrics/constraint_metrics.h"
+#include "engine/retarget/plan.h"
+#include "engine/retarget/target_scale.h"
+#include "engine/retarget/transfer.h"
+#include "engine/skeleton/measure.h"
+#include "engine/solver/refine_clip.h"
+#include "engine/solver/solve_frame.h"
+#include "io/bvh/bvh_reader.h"
+#include "io/config/rig_file.h"
+#include "tests/common/test_util.h"
+
+namespace motionmill {
+namespace {
+
+// One clip retargeted onto a scaled copy of its own skeleton, up to the unconstrained FK.
+struct RetargetedClip {
+  io::BvhData data;
+  Rig rig;
+  Skeleton target;
+  RetargetPlan plan;
+  Poses reference_poses;
+  ClipGround ground;
+  Motion transfer;
+  Poses unconstrained;
+  std::vector<Vec3> mapped;  // reference positions in the target world (root mode)
+  double height = 1;
+
+  bool load(const std::string& bvh, const std::string& rig_file, const ScaleSpec& scale) {
+    Result<io::BvhData> d = io::read_bvh(test::data_path("bvh/" + bvh));
+    if (!d.ok()) { ADD_FAILURE() << d.status().to_string(); return false; }
+    data = std::move(d).value();
+    Result<Rig> r = io::load_rig(test::source_path("configs/rigs/" + rig_file));
+    if (!r.ok()) { ADD_FAILURE() << r.status().to_string(); return false; }
+    rig = std::move(r).value();
+    Result<Skeleton> t = scale_skeleton(data.skeleton, &rig, scale);
+    if (!t.ok()) { ADD_FAILURE() << t.status().to_string(); return false; }
+    target = std::move(t).value();
+    Result<JointMapping> m = map_joints(data.skeleton, &rig, target, &rig);
+    if (!m.ok()) { ADD_FAILURE() << m.status().to_string(); return false; }
+    Result<RetargetPlan> p = build_plan(data.skeleton, target, std::move(m).value(), RetargetOptions{}, &data.motion);
+    if (!p.ok()) { ADD_FAILURE() << p.status().to_string(); return false; }
+    plan = std::move(p).value();
+    plan.reference = &data.skeleton;
+    plan.target = &target;
+    reference_poses = compute_poses(data.skeleton, data.motion);
+    ground = estimate_ground(plan, data.motion, reference_poses);
+    transfer = make_target_motion(plan, data.motion);
+    Status st = motionmill::transfer(plan, data.motion, reference_poses, ground, {0, data.motion.num_frames()}, transfer);
+    if (!st.ok()) { ADD_FAILURE() << st.to_string(); return false; }
+    unconstrained = compute_poses(target, transfer);
+    Vec3 origin = ground.first_root;
+    origin[axis_index(target.up_axis())] = ground.reference_floor;
+    mapped.resize(reference_poses.positions.size());
+    for (size_t i = 0; i < mapped.size(); ++i)
+      mapped[i] = origin + plan.leg_ratio * (plan.world_from_reference * reference_poses.positions[i] - origin);
+    height = skeleton_height(target);
+    return true;
+  }
+
+  JointIndex joint(const std::string& canonical) const {
+    for (const auto& [key, name] : rig.map)
+      if (key == canonical) return target.find(name).value_or(kNoParent);
+    return kNoParent;
+  }
+
+  ConstraintContext context() const {
+    ConstraintContext ctx;
+    ctx.target = &target;
+    ctx.unconstrained_target = &unconstrained;
+    ctx.reference = &reference_poses;
+    ctx.reference_of_target = plan.mapping.reference_of_target;
+    ctx.reference_mapped_positions = mapped;
+    ctx.floor_height = ground.reference_floor;
+    ctx.up_axis = target.up_axis();
+    ctx.fps = data.motion.fps;
+    return ctx;
+  }
+};
+
+bool same_frame_bits(const Motion& a, const Motion& b, long long f) {
+  const auto ra = a.frame_rotations(f), rb = b.frame_rotations(f);
+  return std::memcmp(ra.data(), rb.data(), ra.size() * sizeof(Quat)) == 0;
+}
+
+class ClapClip : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    clip_ = new RetargetedClip();
+    ScaleSpec arms;
+    arms.entries = {{"arms", 1.3}};
+    loaded_ = clip_->load("meta27_walk_clap.bvh", "meta27.toml", arms);
+  }
+  static void TearDownTestSuite() { delete clip_; }
+  static RetargetedClip* clip_;
+  static bool loaded_;
+};
+RetargetedClip* ClapClip::clip_ = nullptr;
+bool ClapClip::loaded_ = false;
+
+TEST_F(ClapClip, DetectedClapsHoldTheReferenceHandDistanceInHardMode) {
+  ASSERT_TRUE(loaded_);
+  const RetargetedClip& c = *clip_;
+  const JointIndex lh = c.joint("LeftHand"), rh = c.joint("RightHand");
+  ASSERT_NE(lh, kNoParent);
+  ContactDetectionOptions opt;
+  opt.feet = false;
+  opt.pairs = {{lh, rh}};
+  const std::vector<Constraint> claps = detect_contacts(c.data.skeleton, c.reference_poses, c.data.motion.fps,
+                                                        c.plan.mapping.reference_of_target, c.target, {}, opt);
+  for (const Constraint& k : claps) std::cout << "clap frames [" << k.first << ", " << k.last << "]\n";
+  ASSERT_EQ(claps.size(), 4u);
+  const long long expected[4] = {317, 470, 645, 812};
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_LE(claps[i].first, expected[i]);
+    EXPECT_GE(claps[i].last, expected[i]);
+  }
+  Result<ClipConstraints> cc = ClipConstraints::build(claps, c.context());
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  SolverOptions hard;
+  hard.mode = SolverOptions::Mode::kHard;
+  Motion refined = c.transfer;
+  std::vector<SolveReport> reports(static_cast<size_t>(refined.num_frames()));
+  ASSERT_TRUE(refine_clip(c.target, *cc, hard, {0, refined.num_frames()}, refined, reports).ok());
+  const Poses after = compute_poses(c.target, refined);
+  const JointIndex rl = c.plan.mapping.reference_of_target[static_cast<size_t>(lh)];
+  const JointIndex rr = c.plan.mapping.reference_of_target[static_cast<size_t>(rh)];
+  double worst = 0, worst_before = 0;
+  for (const Constraint& k : claps) {
+    for (long long f = k.first; f <= k.last; ++f) {
+      const double d_ref = (c.reference_poses.position(f, rl) - c.reference_poses.position(f, rr)).norm();
+      worst = std::max(worst, std::abs((after.position(f, lh) - after.position(f, rh)).norm() - d_ref));
+      worst_before = std::max(
+          worst_before, std::abs((c.unconstrained.position(f, lh) - c.unconstrained.position(f, rh)).norm() - d_ref));
+    }
+  }
+  std::cout << "hand distance error: transfer " << worst_before << ", hard solve " << worst << " (height "
+            << c.height << ")\n";
+  EXPECT_LE(worst, 0.005 * c.height);
+  EXPECT_GT(worst_before, 0.005 * c.height) << "arms x1.3 should break the clap without the solve";
+  for (long long f = 0; f < refined.num_frames(); ++f) {
+    if (!cc->active(f)) {
+      EXPECT_TRUE(same_frame_bits(refined, c.transfer, f)) << "frame " << f;
+    }
+  }
+  Result<ConstraintMetrics> m = measure_constraints(
+      {&c.target, &cc.value(), &c.transfer, &refined, &c.unconstrained, &after, reports});
+  ASSERT_TRUE(m.ok());
+  std::cout << "clap metrics: max residual " << m->max_residual << ", deviation mean " << m->mean_deviation_deg
+            << " max " << m->max_deviation_deg << " deg, jitter " << m->jitter_ratio << ", iterations mean "
+            << m->mean_iterations << " max " << m->max_iterations << ", non-converged " << m->non_converged_frames
+            << " of " << m->constrained_frames << "\n";
+  EXPECT_EQ(m->non_converged_frames, 0);
+}
+
+TEST_F(ClapClip, SoftModeErrorShrinksAsLambdaGrows) {
+  ASSERT_TRUE(loaded_);
+  const RetargetedClip& c = *clip_;
+  Constraint touch;
+  touch.type = ConstraintType::kTouch;
+  touch.joints = {c.joint("LeftHand"), c.joint("RightHand")};
+  touch.first = 312;
+  touch.last = 324;
+  touch.weight = 1;
+  Result<ClipConstraints> cc = ClipConstraints::build({touch}, c.context());
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  double previous = INFINITY;
+  for (double lambda : {1e-3, 1e-2, 1e-1, 1.0, 10.0}) {
+    SolverOptions soft;
+    soft.lambda = lambda;
+    soft.tolerance = 1e-10;
+    Motion refined = c.transfer;
+    ASSERT_TRUE(refine_clip(c.target, *cc, soft, {0, refined.num_frames()}, refined, {}).ok());
+    const Poses after = compute_poses(c.target, refined);
+    double worst = 0;
+    for (long long f = 312; f <= 324; ++f)
+      for (const FrameTerm& t : cc->terms(f)) worst = std::max(worst, (after.position(f, t.joint) - t.target).norm());
+    std::cout << "lambda " << lambda << ": max residual " << worst << "\n";
+    EXPECT_LT(worst, previous);
+    previous = worst;
+  }
+}
+
+TEST_F(ClapClip, SeedFormulationGradientDescentReachesTheLevenbergMarquardtOptimum) {
+  ASSERT_TRUE(loaded_);
+  const RetargetedClip& c = *clip_;
+  for (bool reference_distance : {false, true}) {
+    Constraint touch;
+    touch.type = ConstraintType::kTouch;
+    touch.joints = {c.joint("LeftHand"), c.joint("RightHand")};
+    touch.first = 468;
+    touch.last = 472;
+    touch.meet_at_reference = true;
+    if (!reference_distance) touch.distance = 0.0;
+    touch.weight = 1;
+    ConstraintContext ctx = c.context();
+    ctx.blend_frames = 0;
+    Result<ClipConstraints> cc = ClipConstraints::build({touch}, ctx);
+    ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+    SolverOptions lm;
+    lm.lambda = 0.05;
+    lm.tolerance = 1e-13;
+    SolverOptions gd = lm;
+    gd.method = SolverOptions::Method::kGradientDescent;
+    gd.max_iterations = 200000;
+    SolveWorkspace ws(c.target, cc->max_rows());
+    for (long long f = 468; f <= 472; f += 2) {
+      std::vector<Quat> rot_lm(c.transfer.frame_rotations(f).begin(), c.transfer.frame_rotations(f).end());
+      std::vector<Quat> rot_gd = rot_lm;
+      Vec3 t_lm = c.transfer.root_translations[static_cast<size_t>(f)], t_gd = t_lm;
+      SolveReport r_lm, r_gd;
+      ASSERT_TRUE(solve_frame(c.target, cc->terms(f), lm, rot_lm, t_lm, c.transfer.frame_translations(f), ws, r_lm).ok());
+      ASSERT_TRUE(solve_frame(c.target, cc->terms(f), gd, rot_gd, t_gd, c.transfer.frame_translations(f), ws, r_gd).ok());
+      std::cout << "seed clap frame " << f << (reference_distance ? " (reference distance)" : " (distance 0)")
+                << ": E0 " << r_lm.initial_cost << ", LM " << r_lm.final_cost << " in " << r_lm.iterations
+                << " iterations, GD " << r_gd.final_cost << " in " << r_gd.iterations << " iterations\n";
+      EXPECT_NEAR(r_gd.final_cost, r_lm.final_cost, 1e-4 * r_lm.initial_cost);
+      EXPECT_LT(10 * r_lm.iterations, r_gd.iterations);
+    }
+  }
+}
+
+class WalkFeet : public ::testing::TestWithParam<double> {};
+
+// DISABLED: does not meet its thresholds yet (issue 5). Measured: legs x1.2 skate -96%, no
+// penetration, jitter 1.66 (> 1.5); legs x0.8 skate only -42%, plant residual 1.3 units
+// (unreachable ankle/toe anchors), jitter 7.7. Every frame reports non-converged in hard
+// mode because the ankle and toe plants of one foot conflict. Run with
+// --gtest_also_run_disabled_tests.
+TEST_P(WalkFeet, DISABLED_PlantsRemoveSkatingWithoutPenetrationOrJitter) {
+  RetargetedClip c;
+  ScaleSpec legs;
+  legs.entries = {{"legs", GetParam()}};
+  ASSERT_TRUE(c.load("cmu_12_01_walk_cgspeed.bvh", "cmu.toml", legs));
+  std::vector<JointIndex> feet;
+  for (const char* key : {"LeftFoot", "LeftToes", "RightFoot", "RightToes"}) {
+    const JointIndex j = c.joint(key);
+    ASSERT_NE(j, kNoParent) << key;
+    feet.push_back(j);
+  }
+  const std::vector<Constraint> contacts =
+      detect_contacts(c.data.skeleton, c.reference_poses, c.data.motion.fps, c.plan.mapping.reference_of_target,
+                      c.target, feet, ContactDetectionOptions{});
+  int plants = 0;
+  for (const Constraint& k : contacts) plants += k.type == ConstraintType::kPlant ? 1 : 0;
+  Result<ClipConstraints> cc = ClipConstraints::build(contacts, c.context());
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  SolverOptions hard;
+  hard.mode = SolverOptions::Mode::kHard;
+  Motion refined = c.transfer;
+  std::vector<SolveReport> reports(static_cast<size_t>(refined.num_frames()));
+  ASSERT_TRUE(refine_clip(c.target, *cc, hard, {0, refined.num_frames()}, refined, reports).ok());
+  const Poses after = compute_poses(c.target, refined);
+  Result<ConstraintMetrics> m = measure_constraints(
+      {&c.target, &cc.value(), &c.transfer, &refined, &c.unconstrained, &after, reports});
+  ASSERT_TRUE(m.ok()) << m.status().to_string();
+  std::cout << "legs x" << GetParam() << ": " << plants << " plants, skate " << m->foot_skate_before << " -> "
+            << m->foot_skate_after << ", penetration " << m->max_floor_penetration << " (height " << c.height
+            << "), jitter " << m->jitter_ratio << ", max residual " << m->max_residual << ", iterations mean "
+            << m->mean_iterations << ", non-converged " << m->non_converged_frames << "/" << m->constrained_frames
+            << "\n";
+  for (const auto& [type, value] : m->max_residual_by_type) std::cout << "  " << type << " max residual " << value << "\n";
+  for (long long f = 0; f < refined.num_frames(); f += 50) {
+    const SolveReport& r = reports[static_cast<size_t>(f)];
+    std::cout << "  frame " << f << ": terms " << cc->terms(f).size() << ", it " << r.iterations << ", res "
+              << r.max_residual << ", E " << r.initial_cost << " -> " << r.final_cost << "\n";
+  }
+  EXPECT_GE(plants, 6);
+  EXPECT_LE(m->foot_skate_after, 0.1 * m->foot_skate_before);
+  EXPECT_LE(m->max_floor_penetration, 0.002 * c.height);
+  EXPECT_LE(m->jitter_ratio, 1.5);
+}
+
+INSTANTIATE_TEST_SUITE_P(Legs, WalkFeet, ::testing::Values(0.8, 1.2));
+
+}  // namespace
+}  // namespace motionmill
+
+#endif

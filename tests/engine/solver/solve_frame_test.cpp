@@ -1,0 +1,251 @@
+// GCC 12 false positive in its AVX-512 headers with Eigen dynamic vectors (GCC PR 105593).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
+#include "engine/solver/solve_frame.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <iostream>
+
+#include "engine/kinematics/fk.h"
+#include "engine/math/so3.h"
+#include "tests/common/test_util.h"
+#include "tests/engine/solver/solver_test_util.h"
+
+namespace motionmill {
+namespace {
+
+using test::above_term;
+using test::make_chain;
+using test::point_term;
+using test::positions_of;
+
+// Residuals of `terms` for a perturbed pose (L_k <- L_k exp(d) or root + d).
+Eigen::VectorXd residuals_at(const Skeleton& s, std::span<const FrameTerm> terms, std::vector<Quat> rot, Vec3 root,
+                             int column, double h) {
+  const int nj = s.num_joints();
+  Vec3 d = Vec3::Zero();
+  d[column % 3] = h;
+  if (column < 3 * nj) {
+    rot[static_cast<size_t>(column / 3)] = rot[static_cast<size_t>(column / 3)] * so3_exp(d);
+  } else {
+    root += d;
+  }
+  std::vector<Quat> g(static_cast<size_t>(nj));
+  std::vector<Vec3> p(static_cast<size_t>(nj));
+  forward_kinematics_frame(s, rot, root, {}, g, p);
+  const int rows = count_rows(terms);
+  Eigen::VectorXd e(rows);
+  Eigen::MatrixXd jac(rows, 3 * nj + 3);
+  constraint_jacobian(s, terms, g, p, e, jac);
+  return e;
+}
+
+TEST(SolveFrame, JacobianMatchesCentralDifferencesOnRandomSkeletons) {
+  for (std::uint64_t seed : {3u, 17u, 92u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const Skeleton s = test::make_random_skeleton(seed, 14);
+    const Motion m = test::make_random_motion(s, seed + 1, 1);
+    const int nj = s.num_joints();
+    std::vector<Quat> rot(m.local_rotations.begin(), m.local_rotations.end());
+    const Vec3 root = m.root_translations[0];
+    const std::vector<Vec3> p = positions_of(s, rot, root);
+    std::mt19937_64 rng(seed);
+    std::vector<FrameTerm> terms;
+    for (JointIndex j : {nj - 1, nj / 2, nj - 3})
+      terms.push_back(point_term(j, p[static_cast<size_t>(j)] + test::random_vec(rng, 0.3)));
+    // An active one-sided term (level above the joint), away from its kink.
+    const Vec3 n = test::random_vec(rng, 1.0).normalized();
+    terms.push_back(above_term(nj - 2, n, n.dot(p[static_cast<size_t>(nj - 2)]) + 0.2));
+    const int rows = count_rows(terms);
+    std::vector<Quat> g(static_cast<size_t>(nj));
+    std::vector<Vec3> pos(static_cast<size_t>(nj));
+    forward_kinematics_frame(s, rot, root, {}, g, pos);
+    Eigen::VectorXd e(rows);
+    Eigen::MatrixXd jac(rows, 3 * nj + 3);
+    constraint_jacobian(s, terms, g, pos, e, jac);
+    const double h = 1e-6;
+    double worst = 0;
+    for (int c = 0; c < 3 * nj + 3; ++c) {
+      const Eigen::VectorXd fd =
+          (residuals_at(s, terms, rot, root, c, h) - residuals_at(s, terms, rot, root, c, -h)) / (2 * h);
+      const double scale = std::max(1.0, jac.col(c).norm());
+      worst = std::max(worst, (fd - jac.col(c)).norm() / scale);
+    }
+    EXPECT_LE(worst, 1e-6);
+    // The above term is active: its residual is level - n.x > 0.
+    EXPECT_NEAR(e[rows - 1], 0.2, 1e-12);
+  }
+}
+
+struct ArmFrame {
+  Skeleton arm = make_chain({1.0, 1.0});
+  std::vector<Quat> rot = {Quat::Identity(), so3_exp(Vec3(0, 0, 0.3)), Quat::Identity()};
+  Vec3 root = Vec3::Zero();
+};
+
+SolveReport solve(const ArmFrame& in, std::vector<FrameTerm> terms, const SolverOptions& opt,
+                  std::vector<Quat>* out_rot = nullptr) {
+  std::vector<Quat> rot = in.rot;
+  Vec3 root = in.root;
+  SolveWorkspace ws(in.arm, count_rows(terms));
+  SolveReport report;
+  EXPECT_TRUE(solve_frame(in.arm, terms, opt, rot, root, {}, ws, report).ok());
+  if (out_rot != nullptr) *out_rot = rot;
+  return report;
+}
+
+TEST(SolveFrame, HardModeReachesAReachablePin) {
+  ArmFrame f;
+  SolverOptions opt;
+  opt.mode = SolverOptions::Mode::kHard;
+  std::vector<Quat> rot;
+  const Vec3 goal(0.6, 1.2, 0.3);  // |goal| = 1.37 < 2: reachable
+  const SolveReport r = solve(f, {point_term(2, goal)}, opt, &rot);
+  const std::vector<Vec3> p = positions_of(f.arm, rot, f.root);
+  EXPECT_LT((p[2] - goal).norm(), 1e-9);
+  EXPECT_LT(r.max_residual, 1e-9);
+  EXPECT_TRUE(r.converged);
+  // Bones stay rigid (rotations stay rotations).
+  EXPECT_NEAR((p[1] - p[0]).norm(), 1.0, 1e-12);
+  EXPECT_NEAR((p[2] - p[1]).norm(), 1.0, 1e-12);
+  for (const Quat& q : rot) EXPECT_NEAR(q.norm(), 1.0, 1e-12);
+}
+
+TEST(SolveFrame, SoftModeErrorShrinksAsLambdaGrows) {
+  ArmFrame f;
+  const Vec3 goal(0.6, 1.2, 0.3);
+  double previous = INFINITY;
+  for (double lambda : {0.01, 0.1, 1.0, 10.0, 100.0, 1000.0, 1e5}) {
+    SolverOptions opt;
+    opt.lambda = lambda;
+    opt.tolerance = 1e-12;
+    std::vector<Quat> rot;
+    const SolveReport r = solve(f, {point_term(2, goal)}, opt, &rot);
+    const double err = (positions_of(f.arm, rot, f.root)[2] - goal).norm();
+    EXPECT_LT(err, previous) << "lambda " << lambda;
+    EXPECT_NEAR(err, r.max_residual, 1e-12);
+    previous = err;
+  }
+  EXPECT_LT(previous, 1e-4);
+}
+
+TEST(SolveFrame, UnreachablePinStretchesTheArmTowardsTheTarget) {
+  ArmFrame f;
+  SolverOptions opt;
+  opt.mode = SolverOptions::Mode::kHard;
+  const Vec3 goal(2.0, 2.5, -1.0);  // |goal| = 3.35 > 2
+  std::vector<Quat> rot;
+  const SolveReport r = solve(f, {point_term(2, goal)}, opt, &rot);
+  const std::vector<Vec3> p = positions_of(f.arm, rot, f.root);
+  for (const Vec3& x : p) EXPECT_TRUE(x.allFinite());
+  EXPECT_FALSE(r.converged);
+  EXPECT_NEAR(r.max_residual, goal.norm() - 2.0, 1e-4);
+  // Straight arm pointing at the target.
+  EXPECT_GT((p[2] - p[0]).normalized().dot(goal.normalized()), 1.0 - 1e-6);
+  EXPECT_NEAR((p[2] - p[0]).norm(), 2.0, 1e-4);
+  // Neighbouring frames (a target moved by 1e-3) give neighbouring poses: no flips.
+  std::vector<Quat> rot2;
+  solve(f, {point_term(2, goal + Vec3(1e-3, 0, 0))}, opt, &rot2);
+  const std::vector<Vec3> p2 = positions_of(f.arm, rot2, f.root);
+  EXPECT_LT((p2[2] - p[2]).norm(), 1e-2);
+  EXPECT_LT((p2[1] - p[1]).norm(), 1e-2);
+}
+
+TEST(SolveFrame, LevenbergMarquardtAndGradientDescentReachTheSameObjective) {
+  const Skeleton s = make_chain({0.5, 0.4, 0.3, 0.2});
+  std::vector<Quat> rot = {so3_exp(Vec3(0.1, 0.2, 0.0)), so3_exp(Vec3(0, 0, 0.4)), so3_exp(Vec3(0.2, 0, 0.3)),
+                           so3_exp(Vec3(0, 0.3, 0)), Quat::Identity()};
+  const Vec3 root = Vec3::Zero();
+  const std::vector<FrameTerm> terms = {point_term(4, Vec3(0.3, 0.9, 0.4)), point_term(2, Vec3(0.5, 0.5, 0.0), 0.5)};
+  // lambda * weight >> prior curvature: the ill-conditioned regime a clap or plant is in.
+  SolverOptions lm;
+  lm.lambda = 200.0;
+  lm.tolerance = 1e-14;
+  SolverOptions gd = lm;
+  gd.method = SolverOptions::Method::kGradientDescent;
+  gd.max_iterations = 200000;
+  SolveWorkspace ws(s, count_rows(terms));
+  std::vector<Quat> rot_lm = rot, rot_gd = rot;
+  Vec3 t_lm = root, t_gd = root;
+  SolveReport r_lm, r_gd;
+  ASSERT_TRUE(solve_frame(s, terms, lm, rot_lm, t_lm, {}, ws, r_lm).ok());
+  ASSERT_TRUE(solve_frame(s, terms, gd, rot_gd, t_gd, {}, ws, r_gd).ok());
+  std::cout << "LM: " << r_lm.iterations << " iterations, E = " << r_lm.final_cost << "\n"
+            << "GD: " << r_gd.iterations << " iterations, E = " << r_gd.final_cost << "\n";
+  EXPECT_LT(r_lm.final_cost, r_lm.initial_cost);
+  EXPECT_NEAR(r_lm.final_cost, r_gd.final_cost, 1e-6 * r_lm.initial_cost);
+  EXPECT_LT(10 * r_lm.iterations, r_gd.iterations);
+  // The reported cost is the objective of the returned pose.
+  EXPECT_NEAR(frame_objective(s, terms, lm, rot, root, rot_lm, t_lm, {}), r_lm.final_cost, 1e-12);
+}
+
+TEST(SolveFrame, SatisfiedTermsLeaveTheFrameBitIdentical) {
+  ArmFrame f;
+  const std::vector<Vec3> p = positions_of(f.arm, f.rot, f.root);
+  // Joint 2 is above the level: the hinge is inactive, so E = 0 at the transfer.
+  std::vector<FrameTerm> terms = {above_term(2, Vec3::UnitY(), p[2].y() - 0.1)};
+  std::vector<Quat> rot;
+  const SolveReport r = solve(f, terms, SolverOptions{}, &rot);
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_TRUE(r.converged);
+  for (size_t k = 0; k < rot.size(); ++k) EXPECT_EQ(std::memcmp(&rot[k], &f.rot[k], sizeof(Quat)), 0);
+}
+
+TEST(SolveFrame, FloorTermLiftsAJointInHardMode) {
+  ArmFrame f;
+  const std::vector<Vec3> p = positions_of(f.arm, f.rot, f.root);
+  SolverOptions opt;
+  opt.mode = SolverOptions::Mode::kHard;
+  std::vector<Quat> rot;
+  const SolveReport r = solve(f, {above_term(2, Vec3::UnitY(), p[2].y() + 0.5)}, opt, &rot);
+  EXPECT_GE(positions_of(f.arm, rot, f.root)[2].y(), p[2].y() + 0.5 - 1e-9);
+  EXPECT_LT(r.max_residual, 1e-9);
+}
+
+TEST(SolveFrame, RootTranslationCanBeSolved) {
+  ArmFrame f;
+  SolverOptions opt;
+  opt.mode = SolverOptions::Mode::kHard;
+  opt.solve_root_translation = true;
+  std::vector<Quat> rot = f.rot;
+  Vec3 root = f.root;
+  const Vec3 goal(4.0, 0.5, 0.0);  // out of reach of the arm alone
+  std::vector<FrameTerm> terms = {point_term(2, goal)};
+  SolveWorkspace ws(f.arm, 3);
+  SolveReport r;
+  ASSERT_TRUE(solve_frame(f.arm, terms, opt, rot, root, {}, ws, r).ok());
+  EXPECT_LT((positions_of(f.arm, rot, root)[2] - goal).norm(), 1e-9);
+  EXPECT_GT(root.norm(), 1.0);
+}
+
+TEST(SolveFrame, RejectsBadArguments) {
+  ArmFrame f;
+  std::vector<FrameTerm> terms = {point_term(2, Vec3(1, 1, 0))};
+  SolveWorkspace small(f.arm, 0);
+  SolveReport r;
+  std::vector<Quat> rot = f.rot;
+  Vec3 root = f.root;
+  Status st = solve_frame(f.arm, terms, SolverOptions{}, rot, root, {}, small, r);
+  EXPECT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("workspace"), std::string::npos) << st.message();
+  SolveWorkspace ws(f.arm, 3);
+  std::vector<Quat> short_rot(2);
+  st = solve_frame(f.arm, terms, SolverOptions{}, short_rot, root, {}, ws, r);
+  EXPECT_NE(st.message().find("local_rotations: size 2, need 3"), std::string::npos) << st.message();
+  terms[0].joint = 7;
+  st = solve_frame(f.arm, terms, SolverOptions{}, rot, root, {}, ws, r);
+  EXPECT_NE(st.message().find("term joint 7"), std::string::npos) << st.message();
+  terms[0].joint = 2;
+  SolverOptions bad;
+  bad.max_iterations = 0;
+  st = solve_frame(f.arm, terms, bad, rot, root, {}, ws, r);
+  EXPECT_NE(st.message().find("max_iterations"), std::string::npos) << st.message();
+}
+
+}  // namespace
+}  // namespace motionmill

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer target for the BVH reader and runs it for SECONDS (default 60) with a
+# seed corpus made from tests/data/bvh (valid fixtures and the invalid/ cases).
+# Exit status: 0 = no crash found; non-zero = libFuzzer found a crash (the reproducer is
+# written to the build directory as crash-*; add it to tests/data/bvh/invalid/ or a unit test).
+# Usage: tests/fuzz/run_fuzz.sh [SECONDS] [BUILD_DIR]
+set -euo pipefail
+seconds="${1:-60}"
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+build="${2:-$root/build-bvhfuzz}"
+
+mkdir -p "$build"
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+      -DCMAKE_C_COMPILER=clang -DMOTIONMILL_BUILD_FUZZ=ON -DMOTIONMILL_BUILD_TESTS=OFF \
+      -DMOTIONMILL_BUILD_BENCH=OFF -DMOTIONMILL_NATIVE=OFF > "$build/configure.log"
+cmake --build "$build" --target bvh_fuzz -j2
+
+corpus="$(mktemp -d)"
+trap 'rm -rf "$corpus"' EXIT
+# Seeds: every fixture cut to 64 KB (libFuzzer's max_len below), plus the broken cases.
+for f in "$root"/tests/data/bvh/*.bvh "$root"/tests/data/bvh/invalid/*.bvh; do
+  head -c 65536 "$f" > "$corpus/$(basename "$f")"
+done
+cd "$build"
+./tests/fuzz/bvh_fuzz -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
+                      -print_final_stats=1 "$corpus"

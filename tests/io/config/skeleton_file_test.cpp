@@ -1,0 +1,149 @@
+#include "io/config/skeleton_file.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/common/test_util.h"
+#include "tests/io/config/config_test_util.h"
+
+namespace motionmill::io {
+namespace {
+
+using test::failed_at;
+
+constexpr const char* kRobot = R"(name = "robot"
+up_axis = "z"
+
+[[joint]]
+name = "Hips"
+parent = ""
+offset = [0.0, 0.0, 90.0]
+
+[[joint]]
+name = "Spine"
+parent = "Hips"
+offset = [0, 0, 10]
+
+[[joint]]
+name = "Head"
+parent = "Spine"
+offset = [0.0, 1.5, 30.25]
+end_site = [0, 0, 12]
+)";
+
+TEST(SkeletonFile, ParsesTheDesignExample) {
+  Result<SkeletonDesc> d = parse_skeleton_file(kRobot, "robot.toml");
+  ASSERT_TRUE(d.ok()) << d.status().to_string();
+  EXPECT_EQ(d->name, "robot");
+  EXPECT_EQ(d->up_axis, Axis::kZ);
+  ASSERT_EQ(d->joints.size(), 3u);
+  EXPECT_EQ(d->joints[0].parent, "");
+  EXPECT_EQ(d->joints[1].parent, "Hips");
+  EXPECT_EQ(d->joints[1].offset, Vec3(0, 0, 10));  // integers are fine
+  EXPECT_EQ(d->joints[2].offset, Vec3(0, 1.5, 30.25));
+  EXPECT_FALSE(d->joints[1].end_site.has_value());
+  ASSERT_TRUE(d->joints[2].end_site.has_value());
+  EXPECT_EQ(*d->joints[2].end_site, Vec3(0, 0, 12));
+
+  Result<Skeleton> s = parse_skeleton(kRobot, "robot.toml");
+  ASSERT_TRUE(s.ok()) << s.status().to_string();
+  EXPECT_EQ(s->num_joints(), 3);
+  EXPECT_EQ(s->parent(2), 1);
+  EXPECT_EQ(s->up_axis(), Axis::kZ);
+}
+
+TEST(SkeletonFile, ShippedChainSkeletonLoads) {
+  Result<Skeleton> s = load_skeleton(test::data_path("positions/chain5_skeleton.toml"));
+  ASSERT_TRUE(s.ok()) << s.status().to_string();
+  EXPECT_EQ(s->name(), "chain5");
+  ASSERT_EQ(s->num_joints(), 5);
+  EXPECT_EQ(s->joint_name(4), "Tip");
+  EXPECT_EQ(s->offset(4), Vec3(0, 0.5, 0));
+  EXPECT_TRUE(s->end_site(4).has_value());
+}
+
+TEST(SkeletonFile, WriteThenReadRoundTripsBitForBit) {
+  test::ScratchDir dir;
+  // Random offsets exercise the shortest round-trip formatting; names need escaping.
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    SkeletonDesc desc = test::make_random_skeleton(seed, 12).to_desc();
+    desc.name = "we \"quote\" \\ it";
+    const std::string old_name = desc.joints[3].name;
+    desc.joints[3].name = "odd \"name\"\t";
+    for (JointDesc& j : desc.joints)
+      if (j.parent == old_name) j.parent = desc.joints[3].name;
+    desc.joints[5].end_site = Vec3(0.1, -1.0 / 3.0, 1e-300);
+    Result<Skeleton> s = build_skeleton(desc);
+    ASSERT_TRUE(s.ok()) << s.status().to_string();
+    const std::string path = dir.str("seed" + std::to_string(seed) + ".toml");
+    ASSERT_TRUE(write_skeleton_file(path, *s).ok());
+    Result<Skeleton> back = load_skeleton(path);
+    ASSERT_TRUE(back.ok()) << "seed " << seed << ": " << back.status().to_string();
+    EXPECT_EQ(back->name(), s->name());
+    EXPECT_EQ(back->up_axis(), s->up_axis());
+    ASSERT_EQ(back->num_joints(), s->num_joints());
+    for (JointIndex j = 0; j < s->num_joints(); ++j) {
+      EXPECT_EQ(back->joint_name(j), s->joint_name(j));
+      EXPECT_EQ(back->parent(j), s->parent(j));
+      EXPECT_EQ(back->offset(j), s->offset(j)) << "seed " << seed << " joint " << j;  // exact
+      EXPECT_EQ(back->end_site(j), s->end_site(j));
+    }
+  }
+}
+
+TEST(SkeletonFile, WriterRejectsXUp) {
+  SkeletonDesc d;
+  d.up_axis = Axis::kX;
+  d.joints = {{"A", "", Vec3::Zero(), {}}};
+  Result<Skeleton> s = build_skeleton(d);
+  ASSERT_TRUE(s.ok());
+  test::ScratchDir dir;
+  EXPECT_TRUE(failed_at(write_skeleton_file(dir.str("x.toml"), *s), ErrorCode::kUnsupported, dir.str("x.toml"), 0, "x-up"));
+}
+
+TEST(SkeletonFile, RejectsBadFilesAtTheJointsLine) {
+  struct Case {
+    const char* text;
+    int line;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"name = \"r\"\n", 0, "no [[joint]] tables"},
+      {"joint = 3\n", 1, "joint: expected [[joint]] tables, got integer 3"},
+      {"[[joint]]\nparent = \"\"\noffset = [0, 0, 0]\n", 1, "joint: missing key \"name\""},
+      {"[[joint]]\nname = \"A\"\n", 1, "joint \"A\": missing key \"offset\""},
+      {"[[joint]]\nname = \"\"\noffset = [0, 0, 0]\n", 2, "joint.name: empty joint name"},
+      {"[[joint]]\nname = \"A\"\noffset = [0, 0]\n", 3, "joint.offset: expected an array of 3 numbers [x, y, z], got array"},
+      {"[[joint]]\nname = \"A\"\noffset = [0, \"a\", 0]\n", 3, "joint.offset: element 1: expected a finite number, got string \"a\""},
+      {"[[joint]]\nname = \"A\"\noffset = [0, nan, 0]\n", 3, "element 1: expected a finite number, got float nan"},
+      {"[[joint]]\nname = \"A\"\noffset = [0, 0, 0]\nend_site = 1\n", 4, "joint.end_site: expected an array of 3 numbers"},
+      {"[[joint]]\nname = \"A\"\noffset = [0, 0, 0]\nofset = [1, 1, 1]\n", 4, "unknown key \"joint.ofset\" (did you mean \"joint.offset\"?)"},
+      {"up_axis = \"x\"\n[[joint]]\nname = \"A\"\noffset = [0, 0, 0]\n", 1, "up_axis: expected \"y\" or \"z\", got \"x\""},
+      {"[[joint]]\nname = \"A\"\noffset = [0, 0, 0]\n[[joint]]\nname = \"A\"\nparent = \"A\"\noffset = [0, 0, 0]\n", 5,
+       "duplicate joint name \"A\" (first on line 1)"},
+  };
+  for (const Case& c : cases)
+    EXPECT_TRUE(failed_at(parse_skeleton_file(c.text, "s.toml").status(), ErrorCode::kConfig, "s.toml", c.line, c.message))
+        << c.text;
+}
+
+TEST(SkeletonFile, StructureErrorsFromBuildSkeletonGetTheJointsLine) {
+  const std::string head = "[[joint]]\nname = \"Hips\"\noffset = [0, 1, 0]\n";  // lines 1-3
+  struct Case {
+    std::string text;
+    int line;
+    const char* message;
+  };
+  const Case cases[] = {
+      {head + "[[joint]]\nname = \"Leg\"\nparent = \"Hip\"\noffset = [0, -1, 0]\n", 4, "joint \"Leg\": parent \"Hip\" does not exist"},
+      {head + "[[joint]]\nname = \"Arm\"\noffset = [1, 0, 0]\n", 4, "joint \"Arm\": a second root"},
+      {head + "[[joint]]\nname = \"Hand\"\nparent = \"Arm\"\noffset = [1, 0, 0]\n[[joint]]\nname = \"Arm\"\nparent = \"Hips\"\noffset = [1, 0, 0]\n",
+       4, "joint \"Hand\": parent \"Arm\" is listed after its child"},
+  };
+  for (const Case& c : cases) {
+    const Status s = parse_skeleton(c.text, "s.toml").status();
+    EXPECT_TRUE(failed_at(s, ErrorCode::kConfig, "s.toml", c.line, c.message)) << c.text;
+  }
+}
+
+}  // namespace
+}  // namespace motionmill::io

@@ -1,0 +1,96 @@
+// `motionmill inspect FILE.(bvh|h5)`: what is in a motion file or an archive.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "engine/math/euler.h"
+#include "engine/skeleton/measure.h"
+#include "io/bvh/bvh_reader.h"
+#include "io/hdf5/archive_summary.h"
+#include "tools/motionmill/commands.h"
+#include "tools/motionmill/run_support.h"
+
+namespace motionmill::cli {
+
+namespace {
+
+const char* channel_name(io::BvhChannel c) {
+  switch (c) {
+    case io::BvhChannel::kXposition: return "Xposition";
+    case io::BvhChannel::kYposition: return "Yposition";
+    case io::BvhChannel::kZposition: return "Zposition";
+    case io::BvhChannel::kXrotation: return "Xrotation";
+    case io::BvhChannel::kYrotation: return "Yrotation";
+    case io::BvhChannel::kZrotation: return "Zrotation";
+  }
+  return "?";
+}
+
+int inspect_bvh(const std::string& path) {
+  Result<io::BvhData> bvh = io::read_bvh(path);
+  if (!bvh.ok()) {
+    print_error(bvh.status());
+    return 2;
+  }
+  for (const std::string& w : bvh->warnings) std::cerr << w << "\n";
+  const Skeleton& s = bvh->skeleton;
+  const UpAxisGuess up = guess_up_axis(s);
+  const char* axes = "xyz";
+  size_t channels = 0;
+  for (const auto& c : bvh->channels) channels += c.channels.size();
+  std::printf("%s: BVH\n", path.c_str());
+  std::printf("  joints: %d (%zu channels per frame)\n", s.num_joints(), channels);
+  std::printf("  frames: %lld, frame time %.10g s (%.6g fps), duration %.3f s\n", bvh->motion.num_frames(),
+              bvh->frame_time, bvh->motion.fps, static_cast<double>(bvh->motion.num_frames()) * bvh->frame_time);
+  std::printf("  up axis (guessed): %s%c%s\n", up.sign < 0 ? "-" : "+", axes[axis_index(up.axis)],
+              up.confident ? "" : " (low confidence)");
+  std::printf("  height: %.6g, leg length: %.6g (file units)\n", skeleton_height(s), leg_length(s));
+  if (bvh->motion.has_joint_translations()) {
+    std::printf("  per-frame translations on:");
+    for (JointIndex j = 0; j < s.num_joints(); ++j)
+      if (bvh->motion.translation_animated[static_cast<size_t>(j)]) std::printf(" %s", s.joint_name(j).c_str());
+    std::printf("\n");
+  }
+  std::printf("  hierarchy:\n");
+  std::vector<int> depth(static_cast<size_t>(s.num_joints()), 0);
+  for (JointIndex j = 0; j < s.num_joints(); ++j) {
+    if (j > 0) depth[static_cast<size_t>(j)] = depth[static_cast<size_t>(s.parent(j))] + 1;
+    const Vec3& o = s.offset(j);
+    std::printf("    %*s%s  offset (%.6g %.6g %.6g)  channels", 2 * depth[static_cast<size_t>(j)], "",
+                s.joint_name(j).c_str(), o.x(), o.y(), o.z());
+    for (io::BvhChannel c : bvh->channels[static_cast<size_t>(j)].channels) std::printf(" %s", channel_name(c));
+    if (bvh->channels[static_cast<size_t>(j)].channels.empty()) std::printf(" (none)");
+    if (s.end_site(j)) std::printf("  + End Site");
+    std::printf("\n");
+  }
+  return 0;
+}
+
+int inspect(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".bvh") return inspect_bvh(path);
+  if (ext == ".h5" || ext == ".hdf5" || ext == ".partial") {
+    Result<std::string> summary = io::summarize_archive(path);
+    if (!summary.ok()) {
+      print_error(summary.status());
+      return 2;
+    }
+    std::cout << *summary;
+    return 0;
+  }
+  std::cerr << path << ": error: unknown file type (expected .bvh or .h5)\n";
+  return 2;
+}
+
+}  // namespace
+
+void add_inspect_command(CLI::App& app, ExitCode& exit_code) {
+  auto path = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand("inspect", "Show a BVH file's skeleton and motion, or an archive's contents");
+  cmd->add_option("file", *path, "A .bvh or .h5 file")->required()->check(CLI::ExistingFile);
+  cmd->callback([path, &exit_code] { exit_code.value = inspect(*path); });
+}
+
+}  // namespace motionmill::cli

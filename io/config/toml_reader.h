@@ -21,13 +21,15 @@
 
 #include "engine/core/result.h"
 
+#include "engine/rig/mapping.h"
+
 namespace motionmill::io {
 
 // Parses TOML text; a syntax error becomes a kConfig Status at toml++'s line and column.
 Result<toml::table> parse_toml(std::string_view text, const std::string& path_for_messages);
 
-// Restricted Damerau (optimal string alignment) edit distance, for "did you mean".
-int edit_distance(std::string_view a, std::string_view b);
+// Edit distance for "did you mean": the engine's (engine/rig/mapping.h).
+using motionmill::edit_distance;
 // The candidate closest to `word` when it is close enough to be a likely typo, else "".
 std::string closest_match(std::string_view word, const std::vector<std::string>& candidates);
 

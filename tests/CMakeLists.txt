@@ -24,6 +24,12 @@ foreach(area engine io tools)
     add_executable(${name} ${sources})
     target_link_libraries(${name} PRIVATE motionmill_test_common GTest::gtest_main motionmill_warnings)
     add_dependencies(${name} motionmill)  # CLI end-to-end tests run the executable
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+    # tests/tools/scale/ (200k-frame clip, kill -9 + resume) is labelled slow: CI runs it
+    # in Release only (ctest -LE slow under the sanitizers).
+    set(labels unit)
+    if(module STREQUAL "scale")
+      set(labels slow)
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${labels})
   endforeach()
 endforeach()

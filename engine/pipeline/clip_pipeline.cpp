@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 
 #include "engine/constraints/clip_constraints.h"
 #include "engine/kinematics/fk.h"
@@ -64,6 +66,29 @@ bool same_skeleton(const Skeleton& a, const Skeleton& b) {
       return false;
   }
   return true;
+}
+
+// 8 hex digits of FNV-1a over names, parents and offset bits: equal skeletons give equal
+// names in every run, shard and thread count.
+std::string skeleton_fingerprint(const Skeleton& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  const auto mix = [&h](const void* data, size_t size) {
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < size; ++i) h = (h ^ bytes[i]) * 1099511628211ull;
+  };
+  for (JointIndex j = 0; j < s.num_joints(); ++j) {
+    const std::string& name = s.joint_name(j);
+    mix(name.data(), name.size() + 1);
+    const JointIndex parent = s.parent(j);
+    mix(&parent, sizeof parent);
+    for (int c = 0; c < 3; ++c) {
+      const double v = s.offset(j)[c] == 0.0 ? 0.0 : s.offset(j)[c];  // -0 == 0
+      mix(&v, sizeof v);
+    }
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return std::string(hex, 8);
 }
 
 bool clip_matches(const std::string& pattern, const std::string& name) {
@@ -168,11 +193,10 @@ Result<const RetargetPipeline::PlanEntry*> RetargetPipeline::plan_for(const Skel
     const ScaleSpec spec = options_.target.scale.value_or(ScaleSpec{});
     MOTIONMILL_ASSIGN_OR_RETURN(Skeleton scaled, scale_skeleton(entry->reference, source_rig, spec));
     entry->target = std::make_unique<Skeleton>(std::move(scaled));
-    // One archive skeleton per distinct reference skeleton.
-    entry->target_name = options_.target.name;
-    size_t same_name = 0;
-    for (const auto& e : plans_) same_name += e->target_name.rfind(options_.target.name, 0) == 0;
-    if (same_name > 0) entry->target_name += "_" + std::to_string(same_name);
+    // One archive skeleton per distinct scaled body, named by its content: a name taken
+    // from the order plans are made would depend on thread scheduling, and a resumed run
+    // or another shard would give the same name to a different body (merge/resume fail).
+    entry->target_name = options_.target.name + "_" + skeleton_fingerprint(*entry->target);
     target_rig = source_rig;  // same names as the reference
   }
   MOTIONMILL_ASSIGN_OR_RETURN(JointMapping mapping,

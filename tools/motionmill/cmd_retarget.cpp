@@ -105,6 +105,7 @@ int run_retarget(const RetargetArgs& args) {
   request.run.threads = args.threads;
   request.report_path = args.report;
   request.quiet = args.quiet;
+  request.offers_resume = false;
   return execute_run(request);
 }
 

@@ -90,6 +90,11 @@ int execute_run(RunRequest& request) {
   Result<io::ArchiveWriter> writer = io::ArchiveWriter::create(archive_path, request.job.archive);
   if (!writer.ok()) {
     print_error(writer.status());
+    // Say which flag the user needs, in the CLI's words (the archive layer says "resume").
+    if (std::filesystem::exists(archive_path, ec) || std::filesystem::exists(archive_path + ".partial", ec))
+      std::cerr << "motionmill: the output exists; "
+                << (request.offers_resume ? "add --resume to keep its complete clips and redo the rest, or " : "")
+                << "add --overwrite to replace it\n";
     return 2;
   }
   for (const std::string& w : writer->warnings()) std::cerr << w << "\n";

@@ -20,6 +20,7 @@ struct RunRequest {
   RunOptions run;
   std::string report_path;  // "" = no report
   bool quiet = false;
+  bool offers_resume = true;  // the command has --resume (for the hint on an existing output)
 };
 
 // Returns the exit code: 0 all good, 1 some clips failed, 2 usage/config/environment.

@@ -91,8 +91,42 @@ Status write_report(const std::string& path, const RunSummary& s, const std::vec
     j.end_object();
   }
   j.end_array();
+  // Failures again on their own, so a user (or a script) finds every message in one place.
+  j.key("failures").begin_array();
+  for (const io::ClipReportRow& r : rows) {
+    if (r.status != "failed") continue;
+    j.begin_object();
+    j.key("name").value(r.name);
+    j.key("source").value(r.source);
+    j.key("error").value(r.error);
+    j.end_object();
+  }
+  j.end_array();
+  StageSeconds total;
+  for (const io::ClipReportRow& r : rows) {
+    total.read += r.seconds.read;
+    total.reference_fk += r.seconds.reference_fk;
+    total.detect += r.seconds.detect;
+    total.transfer += r.seconds.transfer;
+    total.target_fk += r.seconds.target_fk;
+    total.solve += r.seconds.solve;
+    total.metrics += r.seconds.metrics;
+    total.write += r.seconds.write;
+  }
   const RunProgress& p = s.progress;
   j.key("totals").begin_object();
+  // Sums over clips of each stage's wall time (stages of different clips overlap when
+  // several clips are in flight, so the sum can exceed the run's seconds).
+  j.key("stage_seconds").begin_object();
+  j.key("read").value(total.read);
+  j.key("reference_fk").value(total.reference_fk);
+  j.key("detect").value(total.detect);
+  j.key("transfer").value(total.transfer);
+  j.key("target_fk").value(total.target_fk);
+  j.key("solve").value(total.solve);
+  j.key("metrics").value(total.metrics);
+  j.key("write").value(total.write);
+  j.end_object();
   j.key("clips").value(p.clips_total);
   j.key("complete").value(p.clips_done - p.clips_failed);
   j.key("failed").value(p.clips_failed);

@@ -1,0 +1,326 @@
+// End-to-end: the CLI's commands, error messages and exit codes (DESIGN §10), run as a
+// child process.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "engine/kinematics/fk.h"
+#include "engine/skeleton/measure.h"
+#include "io/bvh/bvh_reader.h"
+#include "io/hdf5/archive_reader.h"
+#include "tests/tools/cli/archive_compare.h"
+#include "tests/tools/cli/e2e_jobs.h"
+#include "tests/tools/cli/run_cli.h"
+
+namespace motionmill::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+double metric(const io::ClipRecord& clip, const std::string& name) {
+  for (const auto& [key, value] : clip.metrics)
+    if (key == name) return value;
+  ADD_FAILURE() << "no metric " << name;
+  return std::nan("");
+}
+
+TEST(CliErrors, UnknownConfigKeyIsExit2WithPathAndLine) {
+  TempDir dir;
+  const std::string job = dir / "job.toml";
+  // Line 1 [source], 2 files, 3 blank, 4 [solver], 5 the typo.
+  write_text(job, "[source]\nfiles = [" + toml_quote(data_path("bvh/edge_bvhanim_test_simple_2joints.bvh")) +
+                      "]\n\n[solver]\ndampnig = 1.0\n[target.scale]\ndefault = 1.1\n");
+  const std::vector<std::string> args = {"run", job};
+  const CliResult r = run_cli(args);
+  EXPECT_EQ(r.exit_code, 2) << describe(args, r);
+  EXPECT_NE(r.err.find(job + ":5:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("dampnig"), std::string::npos) << r.err;
+  // The same config through retarget --config: the same message.
+  const std::vector<std::string> rargs = {"retarget", data_path("bvh/edge_bvhanim_test_simple_2joints.bvh"), "-o",
+                                          dir / "o.h5", "--config", job};
+  const CliResult rr = run_cli(rargs);
+  EXPECT_EQ(rr.exit_code, 2) << describe(rargs, rr);
+  EXPECT_NE(rr.err.find(job + ":5:"), std::string::npos) << rr.err;
+}
+
+TEST(CliErrors, BadUsageIsExit2) {
+  for (const std::vector<std::string>& args :
+       std::vector<std::vector<std::string>>{{}, {"nonsense"}, {"run"}, {"run", "/no/such/job.toml"},
+                                             {"inspect", "/no/such/file.bvh"}, {"run", "--threads", "x", "j"}}) {
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 2) << describe(args, r);
+    EXPECT_FALSE(r.err.empty()) << describe(args, r);
+  }
+  TempDir dir;
+  const std::string job = dir / "job.toml";
+  write_text(job, job_toml({data_path("bvh/edge_bvhanim_test_simple_2joints.bvh")}, "o.h5",
+                           "[target.scale]\ndefault = 1.1\n"));
+  const std::vector<std::string> bad_shard = {"run", job, "--shard", "2/2"};
+  const CliResult r = run_cli(bad_shard);
+  EXPECT_EQ(r.exit_code, 2) << describe(bad_shard, r);
+  EXPECT_NE(r.err.find("2/2"), std::string::npos) << r.err;
+}
+
+// Every invalid fixture: exit 2, stderr names the file and the line its .expect sidecar
+// gives (line 1: line number, line 2: a fragment of the message).
+TEST(CliInspect, EveryInvalidBvhIsExit2WithFileAndLine) {
+  int checked = 0;
+  for (const auto& e : fs::directory_iterator(data_path("bvh/invalid"))) {
+    if (e.path().extension() != ".bvh") continue;
+    const std::string path = e.path().string();
+    std::ifstream expect(e.path().parent_path() / (e.path().stem().string() + ".expect"));
+    ASSERT_TRUE(expect) << "no sidecar for " << path;
+    int line = 0;
+    std::string fragment;
+    expect >> line;
+    std::getline(expect >> std::ws, fragment);
+    const std::vector<std::string> args = {"inspect", path};
+    const CliResult r = run_cli(args, {{}, "", 30});
+    EXPECT_EQ(r.exit_code, 2) << describe(args, r);
+    EXPECT_NE(r.err.find(path + ":" + std::to_string(line) + ":"), std::string::npos) << describe(args, r);
+    EXPECT_NE(r.err.find(fragment), std::string::npos) << describe(args, r) << "\nexpected: " << fragment;
+    ++checked;
+  }
+  EXPECT_GE(checked, 30);
+}
+
+TEST(CliInspect, BvhShowsJointsFramesFpsAndUpAxis) {
+  const std::string path = data_path("bvh/cmu_12_01_walk_cgspeed.bvh");
+  Result<io::BvhData> bvh = io::read_bvh(path);
+  ASSERT_TRUE(bvh.ok());
+  const std::vector<std::string> args = {"inspect", path};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  EXPECT_NE(r.out.find("joints: " + std::to_string(bvh->skeleton.num_joints())), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("frames: " + std::to_string(bvh->motion.num_frames())), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("fps"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("up axis (guessed): +y"), std::string::npos) << r.out;
+  for (JointIndex j = 0; j < bvh->skeleton.num_joints(); ++j)
+    EXPECT_NE(r.out.find(bvh->skeleton.joint_name(j)), std::string::npos) << bvh->skeleton.joint_name(j);
+  EXPECT_TRUE(r.err.empty()) << r.err;
+}
+
+// retarget -> archive; inspect lists clips, shapes and metrics; export -> BVH; inspect of
+// that BVH works; the exported BVH's joint positions equal the archive's positions.
+TEST(CliRoundTrip, RetargetInspectExportInspect) {
+  TempDir dir;
+  const std::string input = data_path("bvh/meta27_walk_clap.bvh");
+  const std::string archive = dir / "clap.h5";
+  const std::vector<std::string> args = {"retarget", input, "-o", archive, "--scale", "arms=1.3", "--scale",
+                                         "legs=0.9", "--source-rig", source_path("configs/rigs/meta27.toml")};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+
+  const CliResult inspect = run_cli({"inspect", archive});
+  ASSERT_EQ(inspect.exit_code, 0) << inspect.err;
+  EXPECT_NE(inspect.out.find("meta27_walk_clap"), std::string::npos) << inspect.out;
+  EXPECT_NE(inspect.out.find("local_rotations"), std::string::npos) << inspect.out;
+  EXPECT_NE(inspect.out.find("positions"), std::string::npos) << inspect.out;
+  EXPECT_NE(inspect.out.find("max_bone_length_error="), std::string::npos) << inspect.out;
+  EXPECT_NE(inspect.out.find("status complete"), std::string::npos) << inspect.out;
+
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(archive);
+  ASSERT_TRUE(reader.ok());
+  Result<io::ClipRecord> clip = reader->read_clip("meta27_walk_clap");
+  ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+  Result<Skeleton> target = reader->read_skeleton(clip->skeleton);
+  ASSERT_TRUE(target.ok());
+  const std::string shape = "[" + std::to_string(clip->motion.num_frames()) + "," +
+                            std::to_string(target->num_joints()) + ",4]";
+  EXPECT_NE(inspect.out.find(shape), std::string::npos) << "want shape " << shape << " in\n" << inspect.out;
+  EXPECT_LT(metric(*clip, "max_bone_length_error"), 1e-4 * skeleton_height(*target));
+
+  const std::string exported = dir / "exported.bvh";
+  const std::vector<std::string> eargs = {"export", archive, "-o", exported};
+  const CliResult e = run_cli(eargs);
+  ASSERT_EQ(e.exit_code, 0) << describe(eargs, e);
+  const CliResult inspect_bvh = run_cli({"inspect", exported});
+  ASSERT_EQ(inspect_bvh.exit_code, 0) << inspect_bvh.err;
+  EXPECT_NE(inspect_bvh.out.find("frames: " + std::to_string(clip->motion.num_frames())), std::string::npos)
+      << inspect_bvh.out;
+
+  Result<io::BvhData> bvh = io::read_bvh(exported);
+  ASSERT_TRUE(bvh.ok()) << bvh.status().to_string();
+  ASSERT_EQ(bvh->skeleton.num_joints(), target->num_joints());
+  ASSERT_EQ(bvh->motion.num_frames(), clip->motion.num_frames());
+  const Poses poses = compute_poses(bvh->skeleton, bvh->motion);
+  ASSERT_EQ(poses.positions.size(), clip->positions.size());
+  const double tol = 1e-4 * skeleton_height(*target);
+  double worst = 0;
+  for (size_t i = 0; i < poses.positions.size(); ++i)
+    worst = std::max(worst, (poses.positions[i] - clip->positions[i]).norm());
+  EXPECT_LT(worst, tol) << "exported BVH vs archive positions";
+  EXPECT_GT(worst, 0.0) << "float32 archive vs BVH text: some rounding is expected (the comparison ran)";
+}
+
+// Cross-rig: the re-encoded CMU jumping jacks (LeftHip names) onto the cgspeed CMU body.
+TEST(CliRetarget, CrossRigOntoAnotherBvhKeepsBoneLengths) {
+  TempDir dir;
+  const std::string out = dir / "jj.h5";
+  const std::vector<std::string> args = {"retarget",
+                                         data_path("bvh/cmu_14_14_jumpingjacks_30fps_adcmu.bvh"),
+                                         "-o",
+                                         out,
+                                         "--target-bvh",
+                                         data_path("bvh/cmu_12_01_walk_cgspeed.bvh"),
+                                         "--source-rig",
+                                         source_path("configs/rigs/cmu_adcmu.toml"),
+                                         "--target-rig-map",
+                                         source_path("configs/rigs/cmu.toml")};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+  ASSERT_TRUE(reader.ok());
+  Result<io::ClipRecord> clip = reader->read_clip("cmu_14_14_jumpingjacks_30fps_adcmu");
+  ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+  Result<Skeleton> target = reader->read_skeleton(clip->skeleton);
+  ASSERT_TRUE(target.ok());
+  Result<io::BvhData> walk = io::read_bvh(data_path("bvh/cmu_12_01_walk_cgspeed.bvh"));
+  ASSERT_TRUE(walk.ok());
+  EXPECT_EQ(target->num_joints(), walk->skeleton.num_joints()) << "the target is the walk's hierarchy";
+  EXPECT_LT(metric(*clip, "max_bone_length_error"), 1e-6 * skeleton_height(*target));
+  // And the archive's positions keep every bone at the target's length (float32 positions).
+  double worst = 0;
+  const int J = target->num_joints();
+  for (long long f = 0; f < clip->motion.num_frames(); ++f)
+    for (JointIndex j = 1; j < J; ++j) {
+      const double len = (clip->positions[static_cast<size_t>(f * J + j)] -
+                          clip->positions[static_cast<size_t>(f * J + target->parent(j))])
+                             .norm();
+      worst = std::max(worst, std::abs(len - target->offset(j).norm()));
+    }
+  EXPECT_LT(worst, 1e-4 * skeleton_height(*target));
+}
+
+// Joint positions (.npy and .csv) with a topology file: Algorithm 1 then the transfer.
+TEST(CliRetarget, PositionsFilesWithSourceSkeleton) {
+  TempDir dir;
+  for (const char* ext : {"npy", "csv"}) {
+    SCOPED_TRACE(ext);
+    const std::string out = dir / (std::string("chain5_") + ext + ".h5");
+    const std::vector<std::string> args = {"retarget", data_path(std::string("positions/chain5.") + ext),
+                                           "-o", out, "--source-skeleton",
+                                           data_path("positions/chain5_skeleton.toml"), "--scale", "default=2",
+                                           "--root-translation", "copy"};
+    const CliResult r = run_cli(args);
+    ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+    Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+    ASSERT_TRUE(reader.ok());
+    Result<io::ClipRecord> clip = reader->read_clip("chain5");
+    ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+    ASSERT_EQ(clip->motion.num_frames(), 4);
+    ASSERT_EQ(clip->motion.num_joints, 5);
+    Result<Skeleton> target = reader->read_skeleton(clip->skeleton);
+    ASSERT_TRUE(target.ok());
+    // Offsets 1, 1, 1, 0.5 scaled by 2.
+    EXPECT_NEAR(target->offset(1).norm(), 2.0, 1e-6);
+    EXPECT_NEAR(target->offset(4).norm(), 1.0, 1e-6);
+    EXPECT_LT(metric(*clip, "max_bone_length_error"), 1e-5);
+    // Root copied: moves +0.1 along x per frame.
+    for (long long f = 1; f < 4; ++f)
+      EXPECT_NEAR(clip->motion.root_translations[static_cast<size_t>(f)].x() -
+                      clip->motion.root_translations[static_cast<size_t>(f - 1)].x(),
+                  0.1, 1e-6);
+  }
+  // Without a topology the positions cannot be read: exit 2 and a message naming the need.
+  const std::vector<std::string> bad = {"retarget", data_path("positions/chain5.npy"), "-o", dir / "x.h5",
+                                        "--scale", "default=2"};
+  const CliResult r = run_cli(bad);
+  EXPECT_EQ(r.exit_code, 2) << describe(bad, r);
+  EXPECT_NE(r.err.find("skeleton"), std::string::npos) << r.err;
+}
+
+TEST(CliRetarget, ExistingOutputIsNotClobbered) {
+  TempDir dir;
+  const std::string out = dir / "o.h5";
+  const std::vector<std::string> args = {"retarget", data_path("bvh/edge_pybvh_test1_xzy_mixed_orders.bvh"), "-o",
+                                         out, "--scale", "default=1.1"};
+  ASSERT_EQ(run_cli(args).exit_code, 0);
+  const auto before = fs::last_write_time(out);
+  const CliResult again = run_cli(args);
+  EXPECT_EQ(again.exit_code, 2) << describe(args, again);
+  EXPECT_NE(again.err.find(out), std::string::npos) << again.err;
+  EXPECT_EQ(fs::last_write_time(out), before);
+  std::vector<std::string> over = args;
+  over.push_back("--overwrite");
+  EXPECT_EQ(run_cli(over).exit_code, 0);
+}
+
+TEST(CliDemo, RunsFromAnotherWorkingDirectory) {
+  TempDir dir;
+  CliOptions opts;
+  opts.cwd = dir.path();
+  const std::string out = dir / "demo.h5";
+  const std::vector<std::string> args = {"demo", "-o", out};
+  const CliResult r = run_cli(args, opts);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+  ASSERT_TRUE(reader.ok()) << reader.status().to_string();
+  EXPECT_EQ(complete_clips(*reader).size(), 3u);
+  EXPECT_NE(r.out.find("clips (3)"), std::string::npos) << r.out;
+  // Nothing was written into the working directory.
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
+  // Without -o: a temporary archive, still exit 0.
+  const CliResult plain = run_cli({"demo"}, opts);
+  EXPECT_EQ(plain.exit_code, 0) << describe({"demo"}, plain);
+}
+
+// Off a terminal: no progress line; stderr holds only the one summary line (these files
+// give no warnings); --quiet prints no summary either.
+TEST(CliProgress, OffATerminalOnlyTheSummaryAndQuietNothing) {
+  TempDir dir;
+  const std::string job = dir / "job.toml";
+  write_text(job, job_toml({data_path("bvh/edge_pybvh_test1_xzy_mixed_orders.bvh"),
+                            data_path("bvh/edge_pybvh_test2_crlf_yxz_space_indent.bvh")},
+                           "o.h5", "[target.scale]\ndefault = 1.1\n"));
+  const std::vector<std::string> args = {"run", job};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  EXPECT_EQ(r.err.find('\r'), std::string::npos) << "a progress line was drawn off a terminal";
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("2 clips: 2 complete, 0 failed"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+
+  const std::vector<std::string> quiet = {"run", job, "--quiet", "--overwrite"};
+  const CliResult q = run_cli(quiet);
+  ASSERT_EQ(q.exit_code, 0) << describe(quiet, q);
+  EXPECT_TRUE(q.err.empty()) << q.err;
+  EXPECT_TRUE(q.out.empty()) << q.out;
+
+  // Warnings still come through --quiet (the MALFORMED fixture declares one frame too few).
+  const std::string warn_job = dir / "warn.toml";
+  write_text(warn_job, job_toml({data_path("bvh/MALFORMED_assimp_Boxing_Toes_frames_off_by_one.bvh")}, "w.h5",
+                                "[target.scale]\ndefault = 1.1\n"));
+  const CliResult w = run_cli({"run", warn_job, "--quiet"});
+  ASSERT_EQ(w.exit_code, 0) << w.err;
+  EXPECT_NE(w.err.find("MALFORMED_assimp_Boxing_Toes_frames_off_by_one.bvh:"), std::string::npos) << w.err;
+  EXPECT_EQ(w.err.find("motionmill: 1 clips"), std::string::npos) << w.err;
+}
+
+// The JSON report: per clip frames, per-stage seconds, metrics and status; totals.
+TEST(CliReport, HasPerClipStagesAndTotals) {
+  TempDir dir;
+  const std::string job = dir / "job.toml";
+  write_text(job, job_toml({data_path("bvh/cmu_12_01_walk_cgspeed.bvh")}, "o.h5",
+                           "[target.scale]\ndefault = 1.1\n[contacts]\nfeet = true\n"));
+  const std::string report = dir / "r.json";
+  const std::vector<std::string> args = {"run", job, "--report", report, "--threads", "2"};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  const std::string text = read_text(report);
+  for (const char* key : {"\"clips\"", "\"name\":\"cmu_12_01_walk_cgspeed\"", "\"status\":\"complete\"",
+                          "\"frames\"", "\"seconds\"", "\"read\"", "\"reference_fk\"", "\"transfer\"", "\"target_fk\"",
+                          "\"solve\"", "\"metrics\"", "\"write\"", "\"max_bone_length_error\"", "\"totals\"",
+                          "\"frames_per_second\"", "\"clips_per_second\"", "\"peak_rss_bytes\"", "\"threads\":2",
+                          "\"stage_seconds\"", "\"failures\""})
+    EXPECT_NE(text.find(key), std::string::npos) << key << " missing in\n" << text;
+  Result<io::BvhData> bvh = io::read_bvh(data_path("bvh/cmu_12_01_walk_cgspeed.bvh"));
+  ASSERT_TRUE(bvh.ok());
+  EXPECT_NE(text.find("\"frames\":" + std::to_string(bvh->motion.num_frames())), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace motionmill::test

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "engine/skeleton/measure.h"
@@ -18,6 +19,12 @@ double span_ramp(long long frame, long long first, long long last, int blend_fra
   const long long d = frame < first ? first - frame : frame - last;
   if (d > blend_frames) return 0.0;
   return ease_smoothstep(1.0 - static_cast<double>(d) / static_cast<double>(blend_frames + 1));
+}
+
+int effective_blend_frames(int blend_frames, double blend_seconds, double fps) {
+  if (!(blend_seconds > 0) || !(fps > 0) || !std::isfinite(blend_seconds * fps)) return blend_frames;
+  const double by_time = std::min(std::round(blend_seconds * fps), 1e6);  // bounded: a ramp, not a clip
+  return std::max(blend_frames, static_cast<int>(by_time));
 }
 
 std::vector<double> rest_clearances(const Skeleton& s, Axis up) {
@@ -79,6 +86,9 @@ Status check_context(const ConstraintContext& ctx, long long* out_frames) {
   if (ctx.blend_frames < 0)
     return error(ErrorCode::kInvalidArgument,
                  "blend_frames must be >= 0, got " + std::to_string(ctx.blend_frames));
+  if (!(ctx.blend_seconds >= 0) || !std::isfinite(ctx.blend_seconds))
+    return error(ErrorCode::kInvalidArgument,
+                 "blend_seconds must be finite and >= 0, got " + std::to_string(ctx.blend_seconds));
   if (!(ctx.fps > 0) || !std::isfinite(ctx.fps))
     return error(ErrorCode::kInvalidArgument, "fps must be > 0, got " + std::to_string(ctx.fps));
   if (!std::isfinite(ctx.floor_height))
@@ -114,6 +124,188 @@ Result<TouchRefs> touch_refs(const Constraint& c, int index, const ConstraintCon
   return t;
 }
 
+// The hip joint of a foot joint's leg: two bones above the ankle, where the ankle is the
+// joint itself or, for a toe (its parent is a foot joint too), its parent. kNoParent when
+// the chain is shorter (then every ancestor may move).
+JointIndex leg_chain_root(const Skeleton& s, JointIndex j, const std::vector<std::uint8_t>& foot_joint) {
+  JointIndex a = j;
+  if (s.parent(j) != kNoParent && foot_joint[static_cast<size_t>(s.parent(j))]) a = s.parent(j);
+  for (int bone = 0; bone < 2; ++bone) {
+    if (a == kNoParent) return kNoParent;
+    a = s.parent(a);
+  }
+  return a;
+}
+
+// Anchors of every plant (zero for other types): means lifted to the floor level, then
+// overlapping parent/child plants (ankle + toe) made one rigid foot pose (header).
+std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const ConstraintContext& ctx,
+                                const std::vector<double>& clearance, std::vector<size_t>& out_partner) {
+  const Poses& unc = *ctx.unconstrained_target;
+  const Skeleton& s = *ctx.target;
+  const int up = axis_index(ctx.up_axis);
+  std::vector<Vec3> anchor(cs.size(), Vec3::Zero());
+  std::vector<double> level(cs.size(), 0.0);
+  std::vector<std::uint8_t> paired(cs.size(), 0);
+  auto is_plant = [&](size_t i) { return cs[i].type == ConstraintType::kPlant && cs[i].weight > 0; };
+  for (size_t i = 0; i < cs.size(); ++i) {
+    if (!is_plant(i)) continue;
+    const JointIndex j = cs[i].joints[0];
+    for (long long f = cs[i].first; f <= cs[i].last; ++f) anchor[i] += unc.position(f, j);
+    anchor[i] /= static_cast<double>(cs[i].last - cs[i].first + 1);
+    level[i] = ctx.floor_height + clearance[static_cast<size_t>(j)];
+  }
+  const double eps = 1e-9 * std::max(1.0, skeleton_size(s));
+  for (size_t c = 0; c < cs.size(); ++c) {  // c: the child (toe) plant
+    if (!is_plant(c) || paired[c]) continue;
+    const JointIndex child = cs[c].joints[0];
+    for (size_t p = 0; p < cs.size(); ++p) {  // p: the parent (ankle) plant
+      if (p == c || !is_plant(p) || paired[p] || cs[p].joints[0] != s.parent(child)) continue;
+      const long long lo = std::max(cs[c].first, cs[p].first), hi = std::min(cs[c].last, cs[p].last);
+      if (lo > hi) continue;
+      // The bone's length as the transfer poses it (rigid: the same on every frame).
+      const long long mid = (lo + hi) / 2;
+      const double length = (unc.position(mid, child) - unc.position(mid, cs[p].joints[0])).norm();
+      Vec3 dir = anchor[p] - anchor[c];
+      if (dir.norm() <= eps) dir = unc.position(mid, cs[p].joints[0]) - unc.position(mid, child);
+      dir = dir.norm() > eps ? Vec3(dir.normalized()) : Vec3::Zero();
+      const Vec3 centre = 0.5 * (anchor[p] + anchor[c]);
+      anchor[p] = centre + 0.5 * length * dir;
+      anchor[c] = centre - 0.5 * length * dir;
+      paired[p] = paired[c] = 1;
+      break;
+    }
+  }
+  // Partner of each paired plant (cs.size() = none).
+  std::vector<size_t>& partner = out_partner;
+  partner.assign(cs.size(), cs.size());
+  for (size_t i = 0; i < cs.size(); ++i) {
+    if (!paired[i]) continue;
+    for (size_t k = 0; k < cs.size() && partner[i] == cs.size(); ++k) {
+      if (k == i || !paired[k]) continue;
+      const JointIndex a = cs[i].joints[0], b = cs[k].joints[0];
+      if (s.parent(a) != b && s.parent(b) != a) continue;
+      if (std::max(cs[i].first, cs[k].first) > std::min(cs[i].last, cs[k].last)) continue;
+      if (partner[k] != cs.size() && partner[k] != i) continue;
+      partner[i] = k;
+      partner[k] = i;
+    }
+  }
+  std::vector<std::uint8_t> planted_joint(static_cast<size_t>(s.num_joints()), 0);
+  for (size_t i = 0; i < cs.size(); ++i)
+    if (is_plant(i)) planted_joint[static_cast<size_t>(cs[i].joints[0])] = 1;
+  std::vector<std::uint8_t> done(cs.size(), 0);
+  for (size_t i = 0; i < cs.size(); ++i) {
+    if (!is_plant(i) || done[i]) continue;
+    const size_t k = partner[i];
+    const bool pair = k < cs.size();
+    // Lift to the floor level; a pair moves together so that it stays rigid.
+    double lift = std::max(0.0, level[i] - anchor[i][up]);
+    if (pair) lift = std::max(lift, level[k] - anchor[k][up]);
+    Vec3 shift = lift * Vec3::Unit(up);
+    // Reach: the leg (two bones above the ankle, plus the foot bone for a toe) must reach
+    // the anchor from the unconstrained hip on every frame of the span, or the hard solve
+    // cannot hold it and the leg snaps straight. Allowed extension per frame: the larger of
+    // kReach of the full length and the transfer's own extension at that frame.
+    constexpr double kReach = 0.995;
+    struct Limb {
+      size_t plant;
+      JointIndex hip = kNoParent;
+      double length = 0;
+    };
+    Limb limbs[2] = {{i}, {k}};
+    const int num_limbs = pair ? 2 : 1;
+    for (int l = 0; l < num_limbs; ++l) {
+      JointIndex j = cs[limbs[l].plant].joints[0];
+      JointIndex ankle = j;
+      if (s.parent(j) != kNoParent && planted_joint[static_cast<size_t>(s.parent(j))]) {
+        ankle = s.parent(j);
+        limbs[l].length += s.offset(j).norm();
+      }
+      JointIndex a = ankle;
+      for (int bone = 0; bone < 2 && a != kNoParent && s.parent(a) != kNoParent; ++bone) {
+        limbs[l].length += s.offset(a).norm();
+        a = s.parent(a);
+      }
+      limbs[l].hip = a == ankle ? kNoParent : a;
+    }
+    // Alternating projections onto the balls |anchor + shift - hip(f)| <= radius(f): starts
+    // from the desired point, so it ends at a nearby feasible one when there is one.
+    for (int sweep = 0; sweep < 200; ++sweep) {
+      double worst = 0;
+      for (int l = 0; l < num_limbs; ++l) {
+        const Constraint& c = cs[limbs[l].plant];
+        if (limbs[l].hip == kNoParent) continue;
+        const JointIndex j = c.joints[0];
+        for (long long f = c.first; f <= c.last; ++f) {
+          const Vec3& hip = unc.position(f, limbs[l].hip);
+          const double radius = std::max(kReach * limbs[l].length, (unc.position(f, j) - hip).norm());
+          const Vec3 v = anchor[limbs[l].plant] + shift - hip;
+          const double over = v.norm() - radius;
+          if (over > 0) {
+            shift -= over * v.normalized();
+            worst = std::max(worst, over);
+          }
+        }
+      }
+      if (worst <= eps) break;
+    }
+    anchor[i] += shift;
+    done[i] = 1;
+    if (pair) {
+      anchor[k] += shift;
+      done[k] = 1;
+    }
+  }
+  return anchor;
+}
+
+// Terms of an ankle + toe plant pair over the union of their spans and its ramps. The
+// joint with the larger ramp factor leads (ties: the parent); the other joint's target is
+// the leader's target plus the bone, at exactly the bone's length, its direction blended
+// from the transfer's (u_follower - u_leader) to the anchors' by the follower's own ramp.
+// So the two targets are a rigid foot on every frame (no conflict in hard mode), each joint
+// holds its anchor over its own span, the foot keeps the transfer's orientation while only
+// one of its joints is down (heel strike, heel off), and everything is continuous in time.
+void add_foot_pair(const std::vector<Constraint>& cs, size_t a, size_t b, const std::vector<Vec3>& anchors,
+                   const Poses& unc, int blend, const std::vector<JointIndex>& chain_root,
+                   std::vector<std::vector<FrameTerm>>& per_frame) {
+  const long long frames = static_cast<long long>(per_frame.size());
+  const long long lo = std::max<long long>(0, std::min(cs[a].first, cs[b].first) - blend);
+  const long long hi = std::min<long long>(frames - 1, std::max(cs[a].last, cs[b].last) + blend);
+  for (long long f = lo; f <= hi; ++f) {
+    const double sa = span_ramp(f, cs[a].first, cs[a].last, blend);
+    const double sb = span_ramp(f, cs[b].first, cs[b].last, blend);
+    if (sa <= 0 && sb <= 0) continue;
+    const bool a_leads = sa >= sb;
+    const size_t lead = a_leads ? a : b, follow = a_leads ? b : a;
+    const double s_lead = a_leads ? sa : sb, s_follow = a_leads ? sb : sa;
+    const JointIndex jl = cs[lead].joints[0], jf = cs[follow].joints[0];
+    const Vec3& ul = unc.position(f, jl);
+    const Vec3& uf = unc.position(f, jf);
+    const Vec3 lead_target = ul + s_lead * (anchors[lead] - ul);
+    const Vec3 bone_u = uf - ul, bone_a = anchors[follow] - anchors[lead];
+    const double length = bone_u.norm();
+    Vec3 dir = (1.0 - s_follow) * bone_u + s_follow * bone_a;
+    const Vec3 follow_target =
+        dir.norm() > 1e-12 * std::max(1.0, length) ? Vec3(lead_target + length * dir.normalized()) : Vec3(lead_target + bone_u);
+    std::vector<FrameTerm>& list = per_frame[static_cast<size_t>(f)];
+    // Constraint order within the frame, as for every other constraint.
+    for (size_t which : {std::min(a, b), std::max(a, b)}) {
+      FrameTerm t;
+      t.type = ConstraintType::kPlant;
+      t.constraint = static_cast<int>(which);
+      t.joint = cs[which].joints[0];
+      t.chain_root = chain_root[static_cast<size_t>(t.joint)];
+      t.target = which == lead ? lead_target : follow_target;
+      // The follower is held as long as the leader is (rigid foot), at the leader's factor.
+      t.ramp = which == lead ? s_lead : std::max(s_follow, s_lead);
+      t.weight = cs[which].weight * t.ramp;
+      list.push_back(t);
+    }
+  }
+}
+
 }  // namespace
 
 Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& constraints,
@@ -125,12 +317,25 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
   const int up = axis_index(ctx.up_axis);
   const Vec3 up_dir = Vec3::Unit(up);
   const std::vector<double> clearance = rest_clearances(target, ctx.up_axis);
-  const int blend = ctx.blend_frames;
+  const int blend = effective_blend_frames(ctx.blend_frames, ctx.blend_seconds, ctx.fps);
 
   ClipConstraints out;
   out.constraints_ = constraints;
   out.up_axis_ = ctx.up_axis;
   out.floor_height_ = ctx.floor_height;
+  out.blend_frames_ = blend;
+  for (size_t ci = 0; ci < constraints.size(); ++ci)
+    MOTIONMILL_RETURN_IF_ERROR(validate_constraint(constraints[ci], static_cast<int>(ci), target, frames));
+  std::vector<size_t> partner;
+  out.anchors_ = plant_anchors(constraints, ctx, clearance, partner);
+  // Foot joints: those with a plant or a floor; their terms move the leg only.
+  std::vector<std::uint8_t> foot_joint(static_cast<size_t>(target.num_joints()), 0);
+  for (const Constraint& c : constraints)
+    if ((c.type == ConstraintType::kPlant || c.type == ConstraintType::kFloor) && c.weight > 0)
+      foot_joint[static_cast<size_t>(c.joints[0])] = 1;
+  std::vector<JointIndex> chain_root(static_cast<size_t>(target.num_joints()), kNoParent);
+  for (JointIndex j = 0; j < target.num_joints(); ++j)
+    if (foot_joint[static_cast<size_t>(j)]) chain_root[static_cast<size_t>(j)] = leg_chain_root(target, j, foot_joint);
 
   // Terms per frame, gathered then packed (CSR) in constraint order, so the term order of a
   // frame is deterministic.
@@ -138,21 +343,16 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
   for (size_t ci = 0; ci < constraints.size(); ++ci) {
     const Constraint& c = constraints[ci];
     const int index = static_cast<int>(ci);
-    MOTIONMILL_RETURN_IF_ERROR(validate_constraint(c, index, target, frames));
     if (c.weight == 0) continue;
     TouchRefs refs;
     if (c.type == ConstraintType::kTouch) {
       MOTIONMILL_ASSIGN_OR_RETURN(refs, touch_refs(c, index, ctx));
     }
     const JointIndex j0 = c.joints[0];
-    Vec3 plant_point = Vec3::Zero();
-    if (c.type == ConstraintType::kPlant) {
-      for (long long f = c.first; f <= c.last; ++f) plant_point += unc.position(f, j0);
-      plant_point /= static_cast<double>(c.last - c.first + 1);
-      // Vertically the mean unconstrained height, but never below floor + rest clearance:
-      // forcing the rest clearance exactly is unreachable when the captured stance holds the
-      // joint higher than the rest pose does (a straight leg cannot push the ankle lower).
-      plant_point[up] = std::max(plant_point[up], ctx.floor_height + clearance[static_cast<size_t>(j0)]);
+    const Vec3 plant_point = out.anchors_[ci];
+    if (c.type == ConstraintType::kPlant && partner[ci] < constraints.size()) {
+      if (partner[ci] > ci) add_foot_pair(constraints, ci, partner[ci], out.anchors_, unc, blend, chain_root, per_frame);
+      continue;
     }
     const long long lo = std::max<long long>(0, c.first - blend);
     const long long hi = std::min<long long>(frames - 1, c.last + blend);
@@ -177,12 +377,14 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
           break;
         case ConstraintType::kPlant:
           t.joint = j0;
+          t.chain_root = chain_root[static_cast<size_t>(j0)];
           t.target = blended(j0, plant_point);
           list.push_back(t);
           break;
         case ConstraintType::kFloor:
           t.kind = TermKind::kAbove;
           t.joint = j0;
+          t.chain_root = chain_root[static_cast<size_t>(j0)];
           t.normal = up_dir;
           t.level = ctx.floor_height + clearance[static_cast<size_t>(j0)];
           list.push_back(t);

@@ -24,6 +24,10 @@ struct FrameTerm {
   double level = 0;                  // kAbove: minimum of normal . x
   double weight = 0;                 // constraint weight * ramp, > 0
   double ramp = 1;                   // ease factor in (0, 1]; 1 inside the span
+  // Highest ancestor the solver may rotate for this term (kNoParent = every strict
+  // ancestor). Foot plants and floors use the leg only (hip joint down): turning the
+  // pelvis to move one foot would swing the other foot and the whole upper body.
+  JointIndex chain_root = kNoParent;
 };
 
 // Rows a term contributes to the solver's residual vector.

@@ -412,6 +412,9 @@ Status check_solve_args(const Skeleton& s, std::span<const FrameTerm> terms, con
     if (t.joint < 0 || t.joint >= nj)
       return error(ErrorCode::kInvalidArgument, "solve_frame: term joint " + std::to_string(t.joint) +
                                                     " outside the skeleton's " + std::to_string(nj) + " joints");
+    if (t.chain_root < kNoParent || t.chain_root >= nj)
+      return error(ErrorCode::kInvalidArgument, "solve_frame: term chain_root " + std::to_string(t.chain_root) +
+                                                    " outside the skeleton's " + std::to_string(nj) + " joints");
     if (!(t.weight >= 0) || !std::isfinite(t.weight))
       return error(ErrorCode::kInvalidArgument, "solve_frame: term weight must be finite and >= 0");
   }
@@ -440,8 +443,10 @@ Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, c
   // Variables: strict ancestors of constrained joints, in index order.
   std::fill(ws.col_of_joint_.begin(), ws.col_of_joint_.end(), 0);
   for (const FrameTerm& t : terms) {
-    for (JointIndex k = skeleton.parent(t.joint); k != kNoParent; k = skeleton.parent(k))
+    for (JointIndex k = skeleton.parent(t.joint); k != kNoParent; k = skeleton.parent(k)) {
       ws.col_of_joint_[static_cast<size_t>(k)] = 1;
+      if (k == t.chain_root) break;
+    }
   }
   ws.active_.clear();
   for (JointIndex k = 0; k < nj; ++k) {

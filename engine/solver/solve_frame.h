@@ -2,7 +2,8 @@
 // Per-frame refinement (DESIGN §1 objective, §5 solver). For one frame, minimises
 //   E = sum_k ||R^_k - R_k||_F^2 + lambda * sum_c weight_c * ||e_c||^2
 // over local rotation updates R^_k = R_k * exp(delta_k) of the joints that are strict
-// ancestors of a constrained joint (3 numbers each), plus, optionally, the root
+// ancestors of a constrained joint, up to and including the term's chain_root when it has
+// one (3 numbers each), plus, optionally, the root
 // translation t^ = t + dt (prior root_translation_weight / size^2 * ||dt||^2,
 // size = skeleton_size, the largest rest extent).
 // R_k are the frame's transferred (input) rotations; every R^ stays a rotation.

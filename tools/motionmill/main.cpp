@@ -6,13 +6,13 @@
 #include "tools/motionmill/commands.h"
 
 int main(int argc, char** argv) {
-  // Each per-frame stage of a long clip allocates [frames x joints] arrays. With glibc's
-  // defaults they are mmapped and unmapped per stage, and re-faulting those pages cost
-  // more than the math (on VMs page faults barely scale with threads). Keep freed memory
-  // in the heap for reuse; peak RSS is unchanged (the same arrays are live at the peak).
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  mallopt(M_TOP_PAD, 64 << 20);
+  // Every clip allocates [frames x joints] arrays of a few MB. glibc's default mmap
+  // threshold adapts upwards after the first free, after which these arrays come from the
+  // heap; clips of other sizes then fragment it and RSS grows with the library (600 MB
+  // after 60 clips of 3000 frames, for a 20 MB live heap). A fixed 1 MB threshold returns
+  // every large array to the OS when it is freed: peak RSS stays that of the clips in
+  // flight (46 MB for the same job), at the cost of faulting fresh pages per clip.
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
   CLI::App app{"motionmill " MOTIONMILL_VERSION " - motion retargeting at dataset scale"};
   app.set_version_flag("--version", "motionmill " MOTIONMILL_VERSION);
   app.require_subcommand(1);

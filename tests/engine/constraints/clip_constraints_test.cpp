@@ -111,6 +111,78 @@ TEST(ClipConstraints, PlantHoldsTheMeanHorizontalPositionAtRestClearance) {
   EXPECT_NEAR(clear[3], 0.05, 1e-12);
 }
 
+TEST(ClipConstraints, RampsLastAtLeastBlendSecondsAtHighFrameRates) {
+  EXPECT_EQ(effective_blend_frames(5, 0.1, 30), 5);
+  EXPECT_EQ(effective_blend_frames(5, 0.1, 120), 12);
+  EXPECT_EQ(effective_blend_frames(5, 0.0, 120), 5);
+  EXPECT_EQ(effective_blend_frames(0, 0.1, 119.88), 12);
+  Fixture fx;
+  fx.ctx.fps = 100;  // 0.1 s = 10 frames > blend_frames = 4
+  Constraint pin;
+  pin.type = ConstraintType::kPin;
+  pin.joints = {8};
+  pin.first = 15;
+  pin.last = 20;
+  Result<ClipConstraints> cc = ClipConstraints::build({pin}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  EXPECT_EQ(cc->blend_frames(), 10);
+  for (long long f = 0; f < 40; ++f) EXPECT_EQ(cc->active(f), f >= 5 && f <= 30) << f;
+  fx.ctx.blend_seconds = -1;
+  EXPECT_FALSE(ClipConstraints::build({pin}, fx.ctx).ok());
+}
+
+TEST(ClipConstraints, AnkleAndToePlantsHoldOneRigidFoot) {
+  // A foot that slides, pitches and turns: the ankle and toe plants of one foot overlap.
+  Fixture fx;
+  for (long long f = 0; f < 40; ++f) {
+    const double t = static_cast<double>(f);
+    fx.m.rotation(f, 1) = so3_exp(Vec3(0.01 * t, 0, 0.004 * t));
+    fx.m.rotation(f, 2) = so3_exp(Vec3(-0.015 * t, 0.02 * t, 0));
+  }
+  fx.poses = compute_poses(fx.s, fx.m);
+  Constraint ankle, toe;
+  ankle.type = toe.type = ConstraintType::kPlant;
+  ankle.joints = {2};
+  ankle.first = 8;
+  ankle.last = 22;
+  toe.joints = {3};
+  toe.first = 14;
+  toe.last = 30;
+  Result<ClipConstraints> cc = ClipConstraints::build({toe, ankle}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  const double bone = fx.s.offset(3).norm();
+  EXPECT_NEAR((cc->plant_anchor(0) - cc->plant_anchor(1)).norm(), bone, 1e-12);
+  // Independent means would not be a foot: that is what made the hard solve fail.
+  Vec3 mean_ankle = Vec3::Zero(), mean_toe = Vec3::Zero();
+  for (long long f = 8; f <= 22; ++f) mean_ankle += fx.poses.position(f, 2) / 15.0;
+  for (long long f = 14; f <= 30; ++f) mean_toe += fx.poses.position(f, 3) / 17.0;
+  EXPECT_GT(std::abs((mean_ankle - mean_toe).norm() - bone), 1e-3);
+  for (long long f = 0; f < 40; ++f) {
+    const auto terms = cc->terms(f);
+    const FrameTerm* by_joint[4] = {nullptr, nullptr, nullptr, nullptr};
+    for (const FrameTerm& t : terms) by_joint[t.joint] = &t;
+    const bool any = by_joint[2] != nullptr || by_joint[3] != nullptr;
+    EXPECT_EQ(any, f >= 8 - 4 && f <= 30 + 4) << f;
+    if (!any) continue;
+    ASSERT_TRUE(by_joint[2] != nullptr && by_joint[3] != nullptr) << "both joints of the foot, frame " << f;
+    // A rigid foot on every frame, ramps included.
+    EXPECT_NEAR((by_joint[2]->target - by_joint[3]->target).norm(), bone, 1e-12) << f;
+    // Each joint holds its anchor over its own span.
+    if (f >= 8 && f <= 22) {
+      EXPECT_LT((by_joint[2]->target - cc->plant_anchor(1)).norm(), 1e-12) << f;
+    }
+    if (f >= 14 && f <= 30) {
+      EXPECT_LT((by_joint[3]->target - cc->plant_anchor(0)).norm(), 1e-12) << f;
+    }
+    // The leg moves, not the pelvis: hips (the root) is the chain root of both.
+    EXPECT_EQ(by_joint[2]->chain_root, 0);
+    EXPECT_EQ(by_joint[3]->chain_root, 0);
+  }
+  // Outside the ramps: the frame is untouched.
+  EXPECT_TRUE(cc->terms(2).empty());
+  EXPECT_TRUE(cc->terms(36).empty());
+}
+
 TEST(ClipConstraints, TouchTargetsSitAroundTheUnconstrainedMidpoint) {
   Fixture fx;
   Constraint touch;

@@ -205,6 +205,7 @@ TEST_F(ClapClip, SeedFormulationGradientDescentReachesTheLevenbergMarquardtOptim
     touch.weight = 1;
     ConstraintContext ctx = c.context();
     ctx.blend_frames = 0;
+    ctx.blend_seconds = 0;
     Result<ClipConstraints> cc = ClipConstraints::build({touch}, ctx);
     ASSERT_TRUE(cc.ok()) << cc.status().to_string();
     SolverOptions lm;
@@ -232,12 +233,10 @@ TEST_F(ClapClip, SeedFormulationGradientDescentReachesTheLevenbergMarquardtOptim
 
 class WalkFeet : public ::testing::TestWithParam<double> {};
 
-// DISABLED: does not meet its thresholds yet (issue 5). Measured: legs x1.2 skate -96%, no
-// penetration, jitter 1.66 (> 1.5); legs x0.8 skate only -42%, plant residual 1.3 units
-// (unreachable ankle/toe anchors), jitter 7.7. Every frame reports non-converged in hard
-// mode because the ankle and toe plants of one foot conflict. Run with
-// --gtest_also_run_disabled_tests.
-TEST_P(WalkFeet, DISABLED_PlantsRemoveSkatingWithoutPenetrationOrJitter) {
+// Issue 5 acceptance: CMU 12_01 (120 fps walk) onto legs x0.8 and x1.2, automatic contacts,
+// hard mode. Planted-joint drift down >= 90% vs the transfer, no floor penetration beyond
+// 0.2% of the height, jitter (max joint acceleration, refined / transfer) <= 1.5.
+TEST_P(WalkFeet, PlantsRemoveSkatingWithoutPenetrationOrJitter) {
   RetargetedClip c;
   ScaleSpec legs;
   legs.entries = {{"legs", GetParam()}};
@@ -275,6 +274,24 @@ TEST_P(WalkFeet, DISABLED_PlantsRemoveSkatingWithoutPenetrationOrJitter) {
     std::cout << "  frame " << f << ": terms " << cc->terms(f).size() << ", it " << r.iterations << ", res "
               << r.max_residual << ", E " << r.initial_cost << " -> " << r.final_cost << "\n";
   }
+  // Frame 0 of this file is a rest-pose frame (a capture glitch: every joint jumps between
+  // frames 0 and 1), so the clip-wide jitter ratio above compares against that jump and
+  // would hide anything smaller. The same ratio over the walk itself (accelerations at
+  // frames 2 .. F-2, which do not touch frame 0) is the strict check.
+  double walk_jitter = 0;
+  for (JointIndex j : feet) {
+    double before = 0, after_max = 0;
+    for (long long f = 2; f + 1 < refined.num_frames(); ++f) {
+      auto acc = [&](const Poses& p) {
+        return (p.position(f + 1, j) - 2.0 * p.position(f, j) + p.position(f - 1, j)).norm();
+      };
+      before = std::max(before, acc(c.unconstrained));
+      after_max = std::max(after_max, acc(after));
+    }
+    walk_jitter = std::max(walk_jitter, after_max / before);
+  }
+  std::cout << "  jitter over frames 2..F-2 (without the rest-pose frame 0): " << walk_jitter << "\n";
+  EXPECT_LE(walk_jitter, 1.5);
   EXPECT_GE(plants, 6);
   EXPECT_LE(m->foot_skate_after, 0.1 * m->foot_skate_before);
   EXPECT_LE(m->max_floor_penetration, 0.002 * c.height);

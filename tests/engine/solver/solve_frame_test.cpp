@@ -116,6 +116,37 @@ TEST(SolveFrame, HardModeReachesAReachablePin) {
   for (const Quat& q : rot) EXPECT_NEAR(q.norm(), 1.0, 1e-12);
 }
 
+TEST(SolveFrame, ChainRootLimitsWhichJointsMove) {
+  // j0 - j1 - j2 - j3 along +x, unit bones; the tip must reach a point the last two bones
+  // can reach. With chain_root = j1 only j1 and j2 turn: j0 keeps its bits.
+  const Skeleton chain = make_chain({1.0, 1.0, 1.0});
+  std::vector<Quat> rot(4, Quat::Identity());
+  Vec3 root = Vec3::Zero();
+  const Vec3 goal(1.0 + std::sqrt(2.0), std::sqrt(2.0) - 1.0, 0.5);  // |goal - x_j1| = 1.5 < 2
+  FrameTerm term = point_term(3, goal);
+  term.chain_root = 1;
+  SolverOptions opt;
+  opt.mode = SolverOptions::Mode::kHard;
+  SolveWorkspace ws(chain, 3);
+  SolveReport report;
+  ASSERT_TRUE(solve_frame(chain, std::span<const FrameTerm>(&term, 1), opt, rot, root, {}, ws, report).ok());
+  EXPECT_TRUE(report.converged);
+  EXPECT_LT(report.max_residual, 1e-9);
+  EXPECT_EQ(rot[0].coeffs(), Quat::Identity().coeffs());
+  EXPECT_EQ(rot[3].coeffs(), Quat::Identity().coeffs());  // the tip's own rotation never moves it
+  EXPECT_GT(angle_between(rot[1], Quat::Identity()), 1e-3);
+  const std::vector<Vec3> p = positions_of(chain, rot, root);
+  EXPECT_LT((p[3] - goal).norm(), 1e-9);
+  // Without a chain root the base turns too (the prior spreads the rotation).
+  term.chain_root = kNoParent;
+  std::vector<Quat> all(4, Quat::Identity());
+  ASSERT_TRUE(solve_frame(chain, std::span<const FrameTerm>(&term, 1), opt, all, root, {}, ws, report).ok());
+  EXPECT_GT(angle_between(all[0], Quat::Identity()), 1e-3);
+  // Out of range is rejected.
+  term.chain_root = 7;
+  EXPECT_FALSE(solve_frame(chain, std::span<const FrameTerm>(&term, 1), opt, all, root, {}, ws, report).ok());
+}
+
 TEST(SolveFrame, SoftModeErrorShrinksAsLambdaGrows) {
   ArmFrame f;
   const Vec3 goal(0.6, 1.2, 0.3);

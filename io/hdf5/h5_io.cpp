@@ -5,6 +5,11 @@
 #include <cstring>
 #include <new>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "io/hdf5/chunk_codec.h"
+
 namespace motionmill::io::h5 {
 
 namespace {
@@ -401,6 +406,72 @@ Result<std::string> read_attr_as_text(hid_t obj, const std::string& name, const 
   return std::string("<") + class_name(cls) + " attribute>";
 }
 
+namespace {
+
+// The chunk rows of a frame-major dataset (see write_f32): ~1024 frames, fewer when a
+// frame row is large (keeps a chunk near 1 MiB, the size HDF5's default chunk cache holds).
+hsize_t chunk_rows(std::span<const hsize_t> dims, hsize_t count) {
+  const hsize_t row = count / dims[0];
+  const hsize_t row_bytes = row * sizeof(float);
+  const hsize_t max_rows = std::max<hsize_t>(1, (hsize_t{1} << 20) / row_bytes);
+  return std::min<hsize_t>({dims[0], hsize_t{1024}, max_rows});
+}
+
+// Shuffle + deflate of every chunk done here, in parallel (tbb; the tasks touch no HDF5
+// state), then each chunk handed to H5Dwrite_chunk on this thread with filter mask 0 (all
+// filters of the dataset applied), in chunk order. Batches bound the memory held by
+// compressed chunks to ~kBatch chunks. Edge chunks are padded with zeros (the fill value)
+// to the full chunk size, as HDF5 stores them.
+Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const float* values, int level,
+                               const Where& where) {
+  hsize_t count = 1;
+  for (const hsize_t d : dims) count *= d;
+  const hsize_t row = count / dims[0];
+  const hsize_t rows = chunk_rows(dims, count);
+  const size_t chunk_elems = static_cast<size_t>(rows * row);
+  const size_t num_chunks = static_cast<size_t>((dims[0] + rows - 1) / rows);
+  constexpr size_t kBatch = 64;
+  std::vector<Result<std::vector<std::uint8_t>>> encoded;
+  std::vector<hsize_t> offset(dims.size(), 0);
+  for (size_t first = 0; first < num_chunks; first += kBatch) {
+    const size_t n = std::min(kBatch, num_chunks - first);
+    encoded.assign(n, Result<std::vector<std::uint8_t>>(std::vector<std::uint8_t>()));
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1), [&](const tbb::blocked_range<size_t>& r) {
+      std::vector<float> padded;
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        // No exception may leave a tbb task (it would escape write_clip): out of memory
+        // becomes this chunk's Status.
+        try {
+          const size_t begin = (first + i) * chunk_elems;
+          const size_t avail = std::min(chunk_elems, static_cast<size_t>(count) - begin);
+          std::span<const float> chunk(values + begin, chunk_elems);
+          if (avail < chunk_elems) {
+            padded.assign(chunk_elems, 0.0f);
+            std::copy(values + begin, values + begin + avail, padded.begin());
+            chunk = padded;
+          }
+          encoded[i] = encode_f32_chunk(chunk, level);
+        } catch (const std::bad_alloc&) {
+          encoded[i] = Status(ErrorCode::kInternal, "out of memory while compressing");
+        }
+      }
+    });
+    for (size_t i = 0; i < n; ++i) {
+      if (!encoded[i].ok())
+        return archive_error(encoded[i].status().code(), where,
+                             "cannot compress chunk " + std::to_string(first + i) + ": " +
+                                 encoded[i].status().message());
+      const std::vector<std::uint8_t>& bytes = *encoded[i];
+      offset[0] = static_cast<hsize_t>(first + i) * rows;
+      if (H5Dwrite_chunk(ds, H5P_DEFAULT, 0, offset.data(), bytes.size(), bytes.data()) < 0)
+        return hdf5_error(where, "cannot write chunk " + std::to_string(first + i));
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
 Status write_f32(hid_t loc, const std::string& name, std::span<const hsize_t> dims, const float* values,
                  int compression, const Where& where) {
   H5Handle space = simple_space(dims);
@@ -411,13 +482,9 @@ Status write_f32(hid_t loc, const std::string& name, std::span<const hsize_t> di
   for (const hsize_t d : dims) count *= d;
   if (compression >= 0 && !dims.empty() && count > 0) {
     // Chunks along frames so that readers can slice a frame range without reading the
-    // whole clip; ~1024 frames, fewer when a frame row is large (keeps a chunk near 1 MiB,
-    // the size HDF5's default chunk cache holds).
-    const hsize_t row = count / dims[0];
-    const hsize_t row_bytes = row * sizeof(float);
-    const hsize_t max_rows = std::max<hsize_t>(1, (hsize_t{1} << 20) / row_bytes);
+    // whole clip (size: chunk_rows).
     std::vector<hsize_t> chunk(dims.begin(), dims.end());
-    chunk[0] = std::min<hsize_t>({dims[0], hsize_t{1024}, max_rows});
+    chunk[0] = chunk_rows(dims, count);
     if (H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) < 0)
       return hdf5_error(where, "cannot set chunking " + shape_string(chunk));
     if (compression > 0) {
@@ -429,8 +496,11 @@ Status write_f32(hid_t loc, const std::string& name, std::span<const hsize_t> di
   H5Handle ds(H5Dcreate2(loc, name.c_str(), H5T_IEEE_F32LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
               H5Kind::kDataset);
   if (!ds) return hdf5_error(where, "cannot create dataset");
-  if (count > 0 && H5Dwrite(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values) < 0)
+  if (compression > 0 && !dims.empty() && count > 0) {
+    MOTIONMILL_RETURN_IF_ERROR(write_compressed_chunks(ds.get(), dims, values, compression, where));
+  } else if (count > 0 && H5Dwrite(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values) < 0) {
     return hdf5_error(where, "cannot write dataset");
+  }
   if (ds.close() < 0) return hdf5_error(where, "cannot close dataset");
   return {};
 }

@@ -94,7 +94,10 @@ Result<std::string> read_attr_as_text(hid_t obj, const std::string& name, const 
 // Storage of a frame-major dataset: chunked along dim 0 (min(dims[0], ~1024) rows, fewer
 // when a row is large so a chunk stays near 1 MiB), shuffle + deflate(compression) when
 // compression > 0, chunked without filters when 0. compression < 0 = contiguous (small
-// per-skeleton tables).
+// per-skeleton tables). With compression > 0 the chunks are shuffled and deflated here
+// (chunk_codec.h) in parallel with tbb, then stored with H5Dwrite_chunk on the calling
+// thread: the file declares the standard filters, and its bytes do not depend on the
+// thread count. Only the HDF5 calls need the single writer thread.
 Status write_f32(hid_t loc, const std::string& name, std::span<const hsize_t> dims, const float* values,
                  int compression, const Where& where);
 Status write_i32(hid_t loc, const std::string& name, std::span<const std::int32_t> values, const Where& where);

@@ -1,0 +1,42 @@
+#pragma once
+// Chunk codec: the byte shuffle and deflate that HDF5's shuffle (H5Z_FILTER_SHUFFLE) and
+// deflate (H5Z_FILTER_DEFLATE) filters apply to a chunk, done outside HDF5 so that the
+// chunks of a dataset can be compressed in parallel and stored with H5Dwrite_chunk
+// (issue 7). The stored bytes are exactly what the filter pipeline expects: any HDF5
+// reader (h5py, h5dump) undoes them with the standard filters, no plugin.
+//
+// Why do it ourselves: the serial HDF5 build runs its filters on the calling thread, one
+// chunk after the other, so a compressed write does not scale with threads.
+// Determinism: each chunk is encoded on its own with zlib's compress2 at the given level,
+// so the bytes do not depend on the thread count or the order of work.
+// Thread-safety: the functions are pure (no shared state); call them from any thread.
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "engine/core/result.h"
+
+namespace motionmill::io::h5 {
+
+// HDF5's shuffle: output byte b * n + i = input byte i * type_size + b for the
+// n = in.size() / type_size whole elements; the trailing in.size() % type_size bytes are
+// copied unchanged. type_size <= 1 or n <= 1 copies. out.size() must equal in.size().
+void shuffle_bytes(std::span<const std::uint8_t> in, std::size_t type_size, std::span<std::uint8_t> out);
+// The inverse of shuffle_bytes (same size rules).
+void unshuffle_bytes(std::span<const std::uint8_t> in, std::size_t type_size, std::span<std::uint8_t> out);
+
+// A zlib stream (RFC 1950, what H5Z_FILTER_DEFLATE inflates) of `in` at `level` 1..9.
+// Rejects a level outside 1..9 and an input zlib cannot take (> 4 GiB) with kInvalidArgument.
+Result<std::vector<std::uint8_t>> deflate_bytes(std::span<const std::uint8_t> in, int level);
+// Inflates a zlib stream whose decoded size is known (`decoded_size`); kBadStructure when
+// the stream is corrupt or decodes to another size. Used by tests and checks.
+Result<std::vector<std::uint8_t>> inflate_bytes(std::span<const std::uint8_t> in, std::size_t decoded_size);
+
+// One float32 chunk as the pipeline "shuffle, then deflate(level)" stores it: the
+// values as IEEE little-endian bytes, shuffled with element size 4, deflated.
+// `values` is the whole chunk (edge chunks padded by the caller to the full chunk size).
+Result<std::vector<std::uint8_t>> encode_f32_chunk(std::span<const float> values, int level);
+
+}  // namespace motionmill::io::h5

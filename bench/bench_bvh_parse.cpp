@@ -7,6 +7,8 @@
 #include <charconv>
 #include <string>
 
+#include <tbb/task_arena.h>
+
 #include "io/bvh/bvh_reader.h"
 #include "io/bvh/detail/bvh_number.h"
 #include "io/common/text_file.h"
@@ -96,6 +98,53 @@ void BM_FromCharsLimit(benchmark::State& state) {
   set_counters(state, c);
 }
 
+// A ~100 MB clip: the rokoko60 rows repeated (to ~70k frames), parsed on 1 or 2 threads
+// (the parallel path; the ratio of the two is the parallel speed-up).
+const Clip& long_clip() {
+  static Clip c;
+  if (c.text.empty()) {
+    const Clip& base = clip(0);
+    if (base.frames == 0) return c;
+    const std::string_view rows(base.text.data() + base.rows_begin, base.text.size() - base.rows_begin);
+    const size_t header_end = base.text.find("Frames:");
+    const long long copies = (100LL << 20) / static_cast<long long>(rows.size()) + 1;
+    std::string body;
+    body.reserve(rows.size() * static_cast<size_t>(copies) + copies);
+    for (long long i = 0; i < copies; ++i) {
+      body += rows;
+      if (body.back() != '\n') body += '\n';
+    }
+    c.frames = base.frames * copies;
+    c.numbers = base.numbers * copies;
+    const size_t ft = base.text.find("Frame Time:");
+    const std::string frame_time(base.text.substr(ft, base.rows_begin - ft));
+    c.text = base.text.substr(0, header_end) + "Frames: " + std::to_string(c.frames) + "\n" + frame_time;
+    c.rows_begin = c.text.size();
+    c.text += body;
+  }
+  return c;
+}
+
+void BM_BvhParseLong(benchmark::State& state) {
+  const Clip& c = long_clip();
+  if (c.frames == 0) {
+    state.SkipWithError("clip missing or unreadable");
+    return;
+  }
+  tbb::task_arena arena(static_cast<int>(state.range(0)));
+  state.SetLabel("rokoko60 x" + std::to_string(c.frames / clip(0).frames) + ", threads " + std::to_string(state.range(0)));
+  for (auto _ : state) {
+    Result<io::BvhData> d = arena.execute([&] { return io::parse_bvh(c.text, "bench.bvh"); });
+    if (!d.ok()) {
+      state.SkipWithError(d.status().to_string().c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(d);
+  }
+  set_counters(state, c);
+}
+
+BENCHMARK(BM_BvhParseLong)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_BvhParse)->DenseRange(0, static_cast<int>(std::size(kClips)) - 1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FromCharsLimit)->DenseRange(0, static_cast<int>(std::size(kClips)) - 1)->Unit(benchmark::kMillisecond);
 

@@ -6,7 +6,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <cstring>
 #include <unordered_map>
+
+#include <tbb/parallel_for.h>
 
 #include "engine/skeleton/measure.h"
 #include "io/bvh/bvh_up_axis.h"
@@ -145,9 +148,19 @@ class BvhParser {
   Result<Token> labeled_value(std::initializer_list<std::string_view> words, const char* label);
   Status parse_motion_header();
   Status parse_rows();
-  Status read_one_row(long long frame, const char*& p, const char* end, bool& out_got_row);
-  Status row_error(long long frame, const char* line_begin, const char* value_begin, int found,
+  Status read_one_row(long long frame, long long line, const char*& p, const char* end, double* row,
+                      bool& out_got_row) const;
+  Status row_error(long long frame, long long line, const char* line_begin, const char* value_begin, int found,
                    const std::string& message, int value_index) const;
+  // Per-task buffers of the row -> frame conversion.
+  struct FrameScratch {
+    std::vector<double> row;  // [num_values_ + 1], the last one stays 0 (undeclared axes)
+    std::vector<double> angles, sines, cosines;
+    std::vector<std::uint8_t> animated;  // [J]
+  };
+  FrameScratch make_scratch() const;
+  void store_frame(const double* row, size_t frame, FrameScratch& s);
+  Status parse_rows_parallel(const char* begin, const char* end, bool& out_done);
 
   std::string_view text_;
   const std::string& path_;
@@ -175,7 +188,8 @@ class BvhParser {
   long long data_line_ = 0;  // line of the Frame Time (the last line before the rows)
   std::vector<JointPlan> plans_;
   std::vector<int> value_joint_;  // row index -> joint
-  std::vector<double> row_;
+  std::vector<int> angle_source_;  // rotation angles of a row gathered, 3 per rotating joint
+  std::vector<Vec3> offsets_;      // [J]
   int num_position_slots_ = 0;
   Motion motion_;
   std::vector<Vec3> slot_translations_;  // [F * num_position_slots_]
@@ -493,11 +507,11 @@ Status BvhParser::parse_motion_header() {
   return {};
 }
 
-Status BvhParser::row_error(long long frame, const char* line_begin, const char* value_begin, int found,
+Status BvhParser::row_error(long long frame, long long line, const char* line_begin, const char* value_begin, int found,
                             const std::string& message, int value_index) const {
   ErrorContext ctx;
   ctx.file = path_;
-  ctx.line = clamp_int(line_);
+  ctx.line = clamp_int(line);
   ctx.column = value_begin ? clamp_int(value_begin - line_begin + 1) : 0;
   ctx.frame = frame;
   std::string text = message;
@@ -510,9 +524,9 @@ Status BvhParser::row_error(long long frame, const char* line_begin, const char*
 }
 
 // Reads the numbers of one line into row_. `out_got_row` is false for a skipped blank line.
-Status BvhParser::read_one_row(long long frame, const char*& p, const char* end, bool& out_got_row) {
+Status BvhParser::read_one_row(long long frame, long long line, const char*& p, const char* end, double* row,
+                               bool& out_got_row) const {
   const char* const line_begin = p;
-  double* const row = row_.data();
   const int expected = num_values_;
   int k = 0;
   for (;;) {
@@ -528,7 +542,7 @@ Status BvhParser::read_one_row(long long frame, const char*& p, const char* end,
         ++found;
         while (p != end && !is_space(*p)) ++p;
       }
-      return row_error(frame, line_begin, value_begin, found,
+      return row_error(frame, line, line_begin, value_begin, found,
                        "expected " + std::to_string(expected) + " values on this row, found " + std::to_string(found),
                        -1);
     }
@@ -551,7 +565,7 @@ Status BvhParser::read_one_row(long long frame, const char*& p, const char* end,
         std::string what = s == NumberStatus::kNotFinite   ? channel + ": value " + token + " is not finite"
                            : s == NumberStatus::kOutOfRange ? channel + ": value " + token + " is out of range"
                                                             : channel + ": expected a number, found " + token;
-        Status st = row_error(frame, line_begin, value_begin, k, what, k);
+        Status st = row_error(frame, line, line_begin, value_begin, k, what, k);
         if (s != NumberStatus::kNotANumber) return Status(ErrorCode::kNumeric, st.message(), st.context());
         return st;
       }
@@ -564,11 +578,207 @@ Status BvhParser::read_one_row(long long frame, const char*& p, const char* end,
     return {};
   }
   if (k < expected)
-    return row_error(frame, line_begin, nullptr, k,
+    return row_error(frame, line, line_begin, nullptr, k,
                      "expected " + std::to_string(expected) + " values on this row, found " + std::to_string(k) +
                          (p == end ? " (the data is truncated)" : ""),
                      -1);
   out_got_row = true;
+  return {};
+}
+
+BvhParser::FrameScratch BvhParser::make_scratch() const {
+  FrameScratch s;
+  s.row.assign(static_cast<size_t>(num_values_) + 1, 0.0);
+  s.angles.resize(angle_source_.size());
+  s.sines.resize(angle_source_.size());
+  s.cosines.resize(angle_source_.size());
+  s.animated.assign(desc_.joints.size(), 0);
+  return s;
+}
+
+// One row's numbers -> frame `frame` of the preallocated arrays. Pure in (row, plans): the
+// same bits whichever task calls it.
+void BvhParser::store_frame(const double* row, size_t frame, FrameScratch& s) {
+  const size_t nj = plans_.size();
+  const auto slots = static_cast<size_t>(num_position_slots_);
+  const size_t num_angles = angle_source_.size();
+  const int* src = angle_source_.data();
+  double* angles = s.angles.data();
+  for (size_t a = 0; a < num_angles; ++a) angles[a] = row[src[a]];
+  detail::half_angle_sincos_deg(angles, s.sines.data(), s.cosines.data(), num_angles);
+  size_t angle = 0;
+  Quat* rotations = motion_.local_rotations.data() + frame * nj;
+  Vec3* slot_out = slot_translations_.data() + frame * slots;
+  for (size_t j = 0; j < nj; ++j) {
+    const JointPlan& plan = plans_[j];
+    if (plan.has_rotation) {
+      rotations[j] = detail::axis_quats_product(plan.axes, s.sines.data() + angle, s.cosines.data() + angle);
+      angle += 3;
+    } else {
+      rotations[j] = Quat::Identity();
+    }
+    if (j == 0 || plan.position_slot >= 0) {
+      Vec3 t = offsets_[j];
+      for (int a = 0; a < 3; ++a) {
+        if (plan.position_value[a] >= 0) t[a] = row[plan.position_value[a]];
+      }
+      if (j == 0) {
+        motion_.root_translations[frame] = t;
+      } else {
+        if (t != offsets_[j]) s.animated[j] = 1;
+        slot_out[plan.position_slot] = t;
+      }
+    }
+  }
+}
+
+// Large MOTION blocks: split into line-aligned chunks, count lines and rows per chunk (so every
+// row knows its frame and its line), then parse the chunks in parallel into the arrays sized
+// once to the exact row count. Errors: the chunk with the lowest line wins, so the message is
+// the serial one whatever the split. Lone '\r' line ends (old Mac files) are left to the serial
+// path (`out_done` false): the chunk split looks for '\n' only.
+Status BvhParser::parse_rows_parallel(const char* const begin, const char* const end, bool& out_done) {
+  out_done = false;
+  const auto bytes = static_cast<size_t>(end - begin);
+  constexpr size_t kChunkBytes = size_t{1} << 18;
+  const size_t wanted = std::clamp<size_t>(bytes / kChunkBytes, 1, 4096);
+  struct Chunk {
+    const char* begin = nullptr;
+    const char* end = nullptr;
+    long long lines = 0;  // line ends inside
+    long long rows = 0;   // non-blank lines
+    bool lone_cr = false;
+    long long first_line = 0;
+    long long first_frame = 0;
+    // Pass 2 results.
+    Status error;
+    bool failed = false;
+    long long last_row_line = 0;
+    long long extra_line = 0;  // line of row number num_frames_ when this chunk holds it
+    std::vector<std::uint8_t> animated;
+  };
+  std::vector<Chunk> chunks;
+  chunks.reserve(wanted);
+  const char* at = begin;
+  for (size_t i = 1; i <= wanted && at < end; ++i) {
+    const char* stop = i == wanted ? end : begin + bytes / wanted * i;
+    if (stop < at) stop = at;
+    if (stop < end) {
+      const void* nl = std::memchr(stop, '\n', static_cast<size_t>(end - stop));
+      stop = nl ? static_cast<const char*>(nl) + 1 : end;
+    }
+    Chunk c;
+    c.begin = at;
+    c.end = stop;
+    chunks.push_back(std::move(c));
+    at = stop;
+  }
+  const auto num_chunks = static_cast<long long>(chunks.size());
+  try {
+    tbb::parallel_for(tbb::blocked_range<long long>(0, num_chunks, 1), [&](const tbb::blocked_range<long long>& r) {
+      for (long long ci = r.begin(); ci != r.end(); ++ci) {
+        Chunk& c = chunks[static_cast<size_t>(ci)];
+        const char* q = c.begin;
+        while (q < c.end) {
+          const void* nl = std::memchr(q, '\n', static_cast<size_t>(c.end - q));
+          const char* line_end = nl ? static_cast<const char*>(nl) : c.end;
+          const char* e = line_end;
+          if (e > q && e[-1] == '\r') --e;
+          if (e > q && std::memchr(q, '\r', static_cast<size_t>(e - q)) != nullptr) c.lone_cr = true;
+          const char* b = q;
+          while (b < e && is_line_blank(*b)) ++b;
+          if (b < e) ++c.rows;
+          if (nl) ++c.lines;
+          q = nl ? line_end + 1 : c.end;
+        }
+      }
+    });
+  } catch (...) {
+    return fail(ErrorCode::kInternal, "parallel BVH row scan failed (out of memory?)", 0);
+  }
+  long long line = line_;
+  long long rows = 0;
+  for (Chunk& c : chunks) {
+    if (c.lone_cr) return {};  // serial path
+    c.first_line = line;
+    c.first_frame = rows;
+    line += c.lines;
+    rows += c.rows;
+  }
+  out_done = true;
+  const long long frames = std::min(rows, num_frames_);
+  const auto nj = plans_.size();
+  const auto slots = static_cast<size_t>(num_position_slots_);
+  // Exact sizes (the rows exist in the bytes); each page is first touched by the task that fills it.
+  motion_.root_translations.resize(static_cast<size_t>(frames));
+  motion_.local_rotations.resize(static_cast<size_t>(frames) * nj);
+  slot_translations_.resize(static_cast<size_t>(frames) * slots);
+  try {
+    tbb::parallel_for(tbb::blocked_range<long long>(0, num_chunks, 1), [&](const tbb::blocked_range<long long>& r) {
+      FrameScratch s = make_scratch();
+      for (long long ci = r.begin(); ci != r.end(); ++ci) {
+        Chunk& c = chunks[static_cast<size_t>(ci)];
+        if (c.first_frame > num_frames_) continue;
+        std::fill(s.animated.begin(), s.animated.end(), std::uint8_t{0});
+        const char* p = c.begin;
+        long long row_line = c.first_line;
+        long long frame = c.first_frame;
+        while (p < c.end) {
+          if (frame >= num_frames_) {
+            // Only the line of the first extra row is needed (for the warning).
+            const char* b = p;
+            while (b < c.end && is_line_blank(*b)) ++b;
+            if (b < c.end && *b != '\n' && *b != '\r') {
+              c.extra_line = row_line;
+              break;
+            }
+          } else {
+            bool got = false;
+            Status st = read_one_row(frame, row_line, p, c.end, s.row.data(), got);
+            if (!st.ok()) {
+              c.error = std::move(st);
+              c.failed = true;
+              break;
+            }
+            if (got) {
+              store_frame(s.row.data(), static_cast<size_t>(frame), s);
+              c.last_row_line = row_line;
+              ++frame;
+            }
+          }
+          const void* nl = std::memchr(p, '\n', static_cast<size_t>(c.end - p));
+          if (!nl) break;
+          p = static_cast<const char*>(nl) + 1;
+          ++row_line;
+        }
+        c.animated = s.animated;
+      }
+    });
+  } catch (...) {
+    return fail(ErrorCode::kInternal, "parallel BVH row parse failed (out of memory?)", 0);
+  }
+  long long last_row_line = data_line_;
+  long long extra_line = 0;
+  for (const Chunk& c : chunks) {
+    if (c.failed) return c.error;  // lowest line: chunks are in line order
+    if (c.last_row_line > 0) last_row_line = c.last_row_line;
+    if (c.extra_line > 0 && extra_line == 0) extra_line = c.extra_line;
+    for (size_t j = 0; j < c.animated.size(); ++j) animated_[j] |= c.animated[j];
+  }
+  frames_read_ = frames;
+  if (rows < num_frames_) {
+    ErrorContext ctx;
+    ctx.file = path_;
+    ctx.line = clamp_int(last_row_line);
+    return Status(ErrorCode::kParse,
+                  "truncated MOTION data: Frames says " + std::to_string(num_frames_) + ", but the data ends after " +
+                      std::to_string(rows) + " frames",
+                  std::move(ctx));
+  }
+  if (rows > num_frames_)
+    warn(extra_line, "Frames says " + std::to_string(num_frames_) + ", but the data has " +
+                         std::to_string(rows - num_frames_) + " more row(s) from this line on; read the first " +
+                         std::to_string(num_frames_) + " frames");
   return {};
 }
 
@@ -609,22 +819,25 @@ Status BvhParser::parse_rows() {
       }
     }
   }
-  row_.assign(static_cast<size_t>(num_values_) + 1, 0.0);
   // Rotation angles of a row gathered into one array, so that their sines and cosines come
   // from one vectorised loop.
-  std::vector<int> angle_source;
   for (const JointPlan& plan : plans_) {
     if (!plan.has_rotation) continue;
-    angle_source.insert(angle_source.end(), plan.rotation_value, plan.rotation_value + 3);
+    angle_source_.insert(angle_source_.end(), plan.rotation_value, plan.rotation_value + 3);
   }
-  const size_t num_angles = angle_source.size();
-  std::vector<double> angles(num_angles), sines(num_angles), cosines(num_angles);
   animated_.assign(static_cast<size_t>(num_joints), 0);
+  for (const JointDesc& jd : desc_.joints) offsets_.push_back(jd.offset);
 
   const char* p = text_.data() + pos_;
   const char* const end = text_.data() + text_.size();
-  // Never reserve more frames than the remaining bytes can hold (>= 2 bytes per value, >= 1 per line).
   const auto remaining = static_cast<long long>(end - p);
+  if (num_values_ > 0 && num_frames_ > 0 && remaining >= options_.parallel_min_bytes) {
+    bool done = false;
+    MOTIONMILL_RETURN_IF_ERROR(parse_rows_parallel(p, end, done));
+    if (done) return {};
+  }
+  FrameScratch scratch = make_scratch();
+  // Never reserve more frames than the remaining bytes can hold (>= 2 bytes per value, >= 1 per line).
   const long long capacity =
       std::min(num_frames_, num_values_ > 0 ? remaining / (2LL * num_values_) + 1 : remaining + 1);
   // Sized once (Eigen types are not initialised by resize), trimmed to the frames read at the end.
@@ -635,11 +848,6 @@ Status BvhParser::parse_rows() {
   motion_.local_rotations.resize(frame_capacity * nj);
   slot_translations_.resize(frame_capacity * slots);
 
-  const std::vector<Vec3> offsets = [&] {
-    std::vector<Vec3> o;
-    for (const JointDesc& jd : desc_.joints) o.push_back(jd.offset);
-    return o;
-  }();
   long long last_row_line = data_line_;
   while (frames_read_ < num_frames_) {
     if (p == end) {
@@ -652,7 +860,7 @@ Status BvhParser::parse_rows() {
                     std::move(ctx));
     }
     bool got = false;
-    MOTIONMILL_RETURN_IF_ERROR(read_one_row(frames_read_, p, end, got));
+    MOTIONMILL_RETURN_IF_ERROR(read_one_row(frames_read_, line_, p, end, scratch.row.data(), got));
     if (got) {
       last_row_line = line_;
       const auto frame = static_cast<size_t>(frames_read_);
@@ -662,33 +870,7 @@ Status BvhParser::parse_rows() {
         motion_.local_rotations.resize(frame_capacity * nj);
         slot_translations_.resize(frame_capacity * slots);
       }
-      const double* row = row_.data();
-      for (size_t a = 0; a < num_angles; ++a) angles[a] = row[angle_source[a]];
-      detail::half_angle_sincos_deg(angles.data(), sines.data(), cosines.data(), num_angles);
-      size_t angle = 0;
-      Quat* rotations = motion_.local_rotations.data() + frame * nj;
-      Vec3* slot_out = slot_translations_.data() + frame * slots;
-      for (size_t j = 0; j < nj; ++j) {
-        const JointPlan& plan = plans_[j];
-        if (plan.has_rotation) {
-          rotations[j] = detail::axis_quats_product(plan.axes, sines.data() + angle, cosines.data() + angle);
-          angle += 3;
-        } else {
-          rotations[j] = Quat::Identity();
-        }
-        if (j == 0 || plan.position_slot >= 0) {
-          Vec3 t = offsets[j];
-          for (int a = 0; a < 3; ++a) {
-            if (plan.position_value[a] >= 0) t[a] = row[plan.position_value[a]];
-          }
-          if (j == 0) {
-            motion_.root_translations[frame] = t;
-          } else {
-            if (t != offsets[j]) animated_[j] = 1;
-            slot_out[plan.position_slot] = t;
-          }
-        }
-      }
+      store_frame(scratch.row.data(), frame, scratch);
       ++frames_read_;
     }
     // End of this line.
@@ -703,6 +885,7 @@ Status BvhParser::parse_rows() {
     }
     if (line_ended) new_line();
   }
+  animated_ = scratch.animated;
   motion_.root_translations.resize(static_cast<size_t>(frames_read_));
   motion_.local_rotations.resize(static_cast<size_t>(frames_read_) * nj);
   slot_translations_.resize(static_cast<size_t>(frames_read_) * slots);

@@ -37,7 +37,9 @@
 // negative or non-finite frame time, more than max_joints joints or max_frames frames, and
 // frames x joints above max_frame_joints (memory bound). Allocation is bounded by the input:
 // frame storage is reserved for at most the rows the remaining bytes can hold.
-// Never throws; thread-safe (no shared state).
+// Never throws; thread-safe (no shared state). MOTION blocks of parallel_min_bytes or more are
+// parsed with tbb::parallel_for in the caller's arena (same bits and messages at any thread
+// count; files with lone-CR line ends stay serial).
 
 #include <string>
 #include <string_view>
@@ -59,6 +61,10 @@ struct BvhReadOptions {
   // kept in `channels`). For files that store world positions there, such as the
   // nonstd_cmu_asf_* fixtures; off by default (standard semantics).
   bool ignore_non_root_positions = false;
+  // MOTION blocks of at least this many bytes are parsed on all cores (tbb::parallel_for over
+  // line-aligned chunks; same Motion bits and same error messages as the serial path, which
+  // smaller blocks take: below ~4 MB the thread start-up is not worth it).
+  long long parallel_min_bytes = 4LL << 20;
 };
 
 struct BvhData {

@@ -22,26 +22,16 @@ struct DemoArgs {
 
 int run_demo(const DemoArgs& a) {
   const std::string job_path = std::string(MOTIONMILL_DATA_DIR) + "/configs/jobs/demo.toml";
-  Result<io::JobSpec> job = io::load_job(job_path);
-  if (!job.ok()) {
-    print_error(job.status());
-    return 2;
-  }
-  Result<io::PreparedJob> prepared = io::prepare_job(*job);
-  if (!prepared.ok()) {
-    print_error(prepared.status());
-    return 2;
-  }
+  std::optional<RunRequest> made = make_run_request(io::load_job(job_path));
+  if (!made) return 2;
+  RunRequest& request = *made;
   std::string output = a.output;
   if (output.empty()) {
     const auto dir = std::filesystem::temp_directory_path() / ("motionmill-demo-" + std::to_string(getpid()));
     output = (dir / "demo.h5").string();
   }
-  std::cerr << "motionmill demo: " << job_path << " (" << job->source.files.size() << " clips) -> " << output << "\n";
-  RunRequest request;
-  request.job = std::move(prepared).value();
+  std::cerr << "motionmill demo: " << job_path << " (" << request.files.size() << " clips) -> " << output << "\n";
   request.job.archive.overwrite = true;
-  request.files = job->source.files;
   request.archive_path = output;
   request.run.threads = a.threads;
   const int rc = execute_run(request);

@@ -87,21 +87,10 @@ Result<io::JobSpec> build_job(const RetargetArgs& a) {
 }
 
 int run_retarget(const RetargetArgs& args) {
-  Result<io::JobSpec> job = build_job(args);
-  if (!job.ok()) {
-    print_error(job.status());
-    return 2;
-  }
-  Result<io::PreparedJob> prepared = io::prepare_job(*job);
-  if (!prepared.ok()) {
-    print_error(prepared.status());
-    return 2;
-  }
-  RunRequest request;
-  request.job = std::move(prepared).value();
+  std::optional<RunRequest> made = make_run_request(build_job(args));
+  if (!made) return 2;
+  RunRequest& request = *made;
   request.job.archive.overwrite = args.overwrite;
-  request.files = job->source.files;
-  request.archive_path = job->output.archive;
   request.run.threads = args.threads;
   request.report_path = args.report;
   request.quiet = args.quiet;

@@ -16,23 +16,12 @@ struct RunArgs {
 };
 
 int run_job(const RunArgs& args) {
-  Result<io::JobSpec> job = io::load_job(args.job_path);
-  if (!job.ok()) {
-    print_error(job.status());
-    return 2;
-  }
-  Result<io::PreparedJob> prepared = io::prepare_job(*job);
-  if (!prepared.ok()) {
-    print_error(prepared.status());
-    return 2;
-  }
-  RunRequest request;
-  request.job = std::move(prepared).value();
+  std::optional<RunRequest> made = make_run_request(io::load_job(args.job_path));
+  if (!made) return 2;
+  RunRequest& request = *made;
   request.job.archive.resume = args.resume;
   request.job.archive.overwrite = args.overwrite;
-  request.files = job->source.files;
-  request.archive_path = job->output.archive;
-  request.run.threads = args.threads >= 0 ? args.threads : job->threads;
+  if (args.threads >= 0) request.run.threads = args.threads;
   request.run.fail_fast = args.fail_fast;
   request.report_path = args.report;
   request.quiet = args.quiet;

@@ -62,6 +62,24 @@ int finish(const RunSummary& summary, const std::vector<io::ClipReportRow>& rows
 
 }  // namespace
 
+std::optional<RunRequest> make_run_request(const Result<io::JobSpec>& job) {
+  if (!job.ok()) {
+    print_error(job.status());
+    return std::nullopt;
+  }
+  Result<io::PreparedJob> prepared = io::prepare_job(*job);
+  if (!prepared.ok()) {
+    print_error(prepared.status());
+    return std::nullopt;
+  }
+  RunRequest request;
+  request.job = std::move(prepared).value();
+  request.files = job->source.files;
+  request.archive_path = job->output.archive;
+  request.run.threads = job->threads;
+  return request;
+}
+
 int execute_run(RunRequest& request) {
   Result<io::FileClipSource> source = io::FileClipSource::create(request.files, request.job.source);
   if (!source.ok()) {

@@ -23,6 +23,10 @@ struct RunRequest {
   bool offers_resume = true;  // the command has --resume (for the hint on an existing output)
 };
 
+// A request for a parsed job: its prepared pipeline, files, archive path and threads.
+// Prints the error and returns nullopt when the job cannot be used (exit code 2).
+std::optional<RunRequest> make_run_request(const Result<io::JobSpec>& job);
+
 // Returns the exit code: 0 all good, 1 some clips failed, 2 usage/config/environment.
 int execute_run(RunRequest& request);
 

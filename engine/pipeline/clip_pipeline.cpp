@@ -134,9 +134,8 @@ void add_constraint_metrics(const ConstraintMetrics& m, std::vector<std::pair<st
 }
 
 // What each constraint enforced: its span and the per-frame residual over the span.
-void add_constraint_summaries(const Skeleton& target, const ClipConstraints& cc, std::span<const SolveReport> reports,
+void add_constraint_summaries(const Skeleton& target, const ClipConstraints& cc,
                               const Poses& refined, std::vector<ConstraintSummary>& out) {
-  (void)reports;
   const std::span<const Constraint> list = cc.constraints();
   for (size_t i = 0; i < list.size(); ++i) {
     const Constraint& c = list[i];
@@ -337,7 +336,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
     Result<ConstraintMetrics> cm = measure_constraints(in);
     if (!cm.ok()) return fail(std::move(cm).take_status());
     add_constraint_metrics(*cm, out.metrics);
-    add_constraint_summaries(target, *clip_constraints, reports, *refined, out.constraints);
+    add_constraint_summaries(target, *clip_constraints, *refined, out.constraints);
     std::vector<float> iterations(static_cast<size_t>(frames));
     for (size_t f = 0; f < iterations.size(); ++f) iterations[f] = static_cast<float>(reports[f].iterations);
     out.metric_series.emplace_back("solver_iterations", std::move(iterations));

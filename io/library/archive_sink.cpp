@@ -7,7 +7,7 @@
 
 namespace motionmill::io {
 
-ClipRecord to_clip_record(const ProcessedClip& clip, bool positions, const std::string& config_hash) {
+ClipRecord to_clip_record(ProcessedClip&& clip, bool positions, const std::string& config_hash) {
   ClipRecord r;
   r.name = clip.task.name;
   r.source = clip.task.source;
@@ -16,10 +16,10 @@ ClipRecord to_clip_record(const ProcessedClip& clip, bool positions, const std::
   r.length_unit = clip.length_unit;
   r.up_axis = clip.target && clip.target->up_axis() == Axis::kZ ? "z" : (clip.target && clip.target->up_axis() == Axis::kX ? "x" : "y");
   r.config_hash = config_hash;
-  r.motion = clip.motion;
-  if (positions) r.positions = clip.positions;
+  r.motion = std::move(clip.motion);
+  if (positions) r.positions = std::move(clip.positions);
   r.metrics = clip.metrics;
-  r.metric_series = clip.metric_series;
+  r.metric_series = std::move(clip.metric_series);
   for (const ConstraintSummary& c : clip.constraints) {
     ConstraintRecord cr;
     cr.type = c.type;
@@ -55,7 +55,10 @@ Status ArchiveSink::write(ClipOutcome&& outcome) {
   ProcessedClip& clip = outcome.clip;
   if (!clip.target) return error(ErrorCode::kInternal, "processed clip has no target skeleton");
   MOTIONMILL_RETURN_IF_ERROR(writer_.write_skeleton(clip.skeleton_name, *clip.target));
-  Status st = writer_.write_clip(to_clip_record(clip, options_.positions, options_.config_hash));
+  const Skeleton& target = *clip.target;
+  const StageSeconds seconds = clip.seconds;
+  const ClipRecord record = to_clip_record(std::move(clip), options_.positions, options_.config_hash);
+  Status st = writer_.write_clip(record);
   if (!st.ok()) {
     // A clip the archive refuses (bad values) is that clip's failure, not the run's.
     if (st.code() == ErrorCode::kHdf5 || st.code() == ErrorCode::kIo) return st;
@@ -67,14 +70,14 @@ Status ArchiveSink::write(ClipOutcome&& outcome) {
   if (!options_.bvh_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(options_.bvh_dir, ec);
-    const std::string path = options_.bvh_dir + "/" + clip.task.name + ".bvh";
-    MOTIONMILL_RETURN_IF_ERROR(write_bvh(path, *clip.target, clip.motion, {}));
+    const std::string path = options_.bvh_dir + "/" + outcome.task.name + ".bvh";
+    MOTIONMILL_RETURN_IF_ERROR(write_bvh(path, target, record.motion, {}));
   }
-  clip.seconds.write = seconds_since(t0);
   row.status = "complete";
-  row.frames = clip.motion.num_frames();
-  row.seconds = clip.seconds;
-  row.metrics = clip.metrics;
+  row.frames = record.motion.num_frames();
+  row.seconds = seconds;
+  row.metrics = record.metrics;
+  row.seconds.write = seconds_since(t0);
   rows_.push_back(std::move(row));
   return {};
 }

@@ -46,7 +46,7 @@ class ArchiveSink final : public ClipSink {
   std::vector<ClipReportRow> rows_;
 };
 
-// The archive record of a processed clip (shared with `motionmill retarget`).
-ClipRecord to_clip_record(const ProcessedClip& clip, bool positions, const std::string& config_hash);
+// The archive record of a processed clip; takes its arrays (no copy of [F x J] data).
+ClipRecord to_clip_record(ProcessedClip&& clip, bool positions, const std::string& config_hash);
 
 }  // namespace motionmill::io

@@ -7,6 +7,14 @@ option(MOTIONMILL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MOTIONMILL_BUILD_BENCH "Build the Google Benchmark executables" ON)
 option(MOTIONMILL_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(MOTIONMILL_WERROR "Treat warnings as errors" OFF)
+# The CLI replaces malloc with oneTBB's scalable allocator (tbbmalloc_proxy): it caches
+# freed per-clip arrays per thread instead of returning them to the kernel, which removed
+# a third of a library run's time (page faults) and cut its peak RSS 7x (issue 7).
+# Sanitizer builds keep their own allocator.
+option(MOTIONMILL_TBBMALLOC "Link the CLI with oneTBB's malloc replacement" ON)
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(MOTIONMILL_TBBMALLOC OFF CACHE BOOL "" FORCE)
+endif()
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -21,6 +29,7 @@ find_package(TBB REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of source files (SHA-NI when the CPU has it)
 if(MOTIONMILL_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()
@@ -66,4 +75,4 @@ endif()
 
 message(STATUS "motionmill ${PROJECT_VERSION}: build=${CMAKE_BUILD_TYPE} native=${MOTIONMILL_NATIVE} "
                "tests=${MOTIONMILL_BUILD_TESTS} bench=${MOTIONMILL_BUILD_BENCH} fuzz=${MOTIONMILL_BUILD_FUZZ} "
-               "werror=${MOTIONMILL_WERROR}")
+               "werror=${MOTIONMILL_WERROR} tbbmalloc=${MOTIONMILL_TBBMALLOC}")

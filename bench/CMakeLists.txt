@@ -7,3 +7,7 @@ foreach(src ${bench_sources})
   target_include_directories(${name} PRIVATE ${MOTIONMILL_SOURCE_ROOT})
   target_compile_definitions(${name} PRIVATE MOTIONMILL_SOURCE_DIR="${MOTIONMILL_SOURCE_ROOT}")
 endforeach()
+# The parse-only limit of the end-to-end bench runs with the CLI's allocator.
+if(MOTIONMILL_TBBMALLOC)
+  target_link_libraries(bench_e2e_parse_only PRIVATE TBB::tbbmalloc_proxy)
+endif()

@@ -15,3 +15,4 @@ target_include_directories(motionmill_io PUBLIC ${MOTIONMILL_SOURCE_ROOT} ${HDF5
 target_link_libraries(motionmill_io PUBLIC motionmill::engine ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus
                       PRIVATE motionmill_warnings)
 target_compile_definitions(motionmill_io PUBLIC ${HDF5_DEFINITIONS} PRIVATE MOTIONMILL_VERSION="${PROJECT_VERSION}")
+target_link_libraries(motionmill_io PRIVATE OpenSSL::Crypto)

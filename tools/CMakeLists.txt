@@ -5,3 +5,6 @@ target_link_libraries(motionmill PRIVATE motionmill::io CLI11::CLI11 motionmill_
 target_compile_definitions(motionmill PRIVATE
   MOTIONMILL_VERSION="${PROJECT_VERSION}"
   MOTIONMILL_DATA_DIR="${MOTIONMILL_DATA_DIR}")
+if(MOTIONMILL_TBBMALLOC)
+  target_link_libraries(motionmill PRIVATE TBB::tbbmalloc_proxy)
+endif()

@@ -33,8 +33,8 @@ Status forward_kinematics_batched(const Skeleton& skeleton, const Motion& motion
 // Global rotations and positions of a whole motion, frame-major [F * J].
 struct Poses {
   int num_joints = 0;
-  std::vector<Quat> global_rotations;
-  std::vector<Vec3> positions;
+  LargeVector<Quat> global_rotations;
+  LargeVector<Vec3> positions;
   const Vec3& position(long long frame, JointIndex j) const {
     return positions[static_cast<size_t>(frame * num_joints + j)];
   }

@@ -32,6 +32,7 @@ RetargetMetrics measure_retarget(const RetargetPlan& plan, const Poses& referenc
 
   const double tiny = 1e-9 * std::max({skeleton_size(tgt), skeleton_size(ref), 1e-300});
   const Quat& w = plan.world_from_reference;
+  const Mat3 w_matrix = w.toRotationMatrix();  // a matrix-vector product per bone, not a quaternion sandwich
   const std::vector<JointIndex>& ref_of = plan.mapping.reference_of_target;
   std::vector<JointIndex> ancestor(static_cast<size_t>(num_tgt));
   for (JointIndex k = 0; k < num_tgt; ++k) ancestor[static_cast<size_t>(k)] = plan.mapping.mapped_ancestor(tgt, k);
@@ -53,7 +54,7 @@ RetargetMetrics measure_retarget(const RetargetPlan& plan, const Poses& referenc
       const JointIndex a = ancestor[ku];
       if (ref_of[ku] == kNoParent || a == kNoParent || translated[ku]) continue;
       const Vec3 t_bone = target_poses.position(f, k) - target_poses.position(f, a);
-      const Vec3 r_bone = w * (reference_poses.position(f, ref_of[ku]) -
+      const Vec3 r_bone = w_matrix * (reference_poses.position(f, ref_of[ku]) -
                                reference_poses.position(f, ref_of[static_cast<size_t>(a)]));
       if (t_bone.norm() <= tiny || r_bone.norm() <= tiny) continue;
       const double deg = std::atan2(t_bone.cross(r_bone).norm(), t_bone.dot(r_bone)) * 180.0 / std::numbers::pi;

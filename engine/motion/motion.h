@@ -13,6 +13,7 @@
 #include <span>
 #include <vector>
 
+#include "engine/core/large_array.h"
 #include "engine/core/result.h"
 #include "engine/skeleton/skeleton.h"
 
@@ -21,9 +22,10 @@ namespace motionmill {
 struct Motion {
   double fps = 30.0;
   int num_joints = 0;
-  std::vector<Vec3> root_translations;
-  std::vector<Quat> local_rotations;
-  std::vector<Vec3> joint_translations;
+  // [F], [F * J], [F * J] or empty: huge-page backed for long clips (engine/core/large_array.h).
+  LargeVector<Vec3> root_translations;
+  LargeVector<Quat> local_rotations;
+  LargeVector<Vec3> joint_translations;
   std::vector<std::uint8_t> translation_animated;
 
   long long num_frames() const { return static_cast<long long>(root_translations.size()); }

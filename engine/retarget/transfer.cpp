@@ -41,13 +41,15 @@ ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, co
     return ground;
   const Quat& w = plan.world_from_reference;
   const int up = axis_index(plan.target->up_axis());
+  // Height in the target world = one row of the world-from-reference rotation.
+  const Vec3 up_row = w.toRotationMatrix().row(up).transpose();
   std::vector<double> lowest(static_cast<size_t>(num_frames));
   for (long long f = 0; f < num_frames; ++f) {
     double lo = INFINITY;
     for (JointIndex j = 0; j < num_ref; ++j) {
       const Vec3& x = poses.position(f, j);
-      lo = std::min(lo, (w * x)[up]);
-      if (const auto& es = ref.end_site(j)) lo = std::min(lo, (w * (x + poses.global_rotation(f, j) * *es))[up]);
+      lo = std::min(lo, up_row.dot(x));
+      if (const auto& es = ref.end_site(j)) lo = std::min(lo, up_row.dot(x + poses.global_rotation(f, j) * *es));
     }
     lowest[static_cast<size_t>(f)] = lo;
   }
@@ -109,9 +111,16 @@ Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& 
     const Quat& pk = plan.retarget_pose_global[static_cast<size_t>(k)];
     pose_local[static_cast<size_t>(k)] = p == kNoParent ? pk : plan.retarget_pose_global[static_cast<size_t>(p)].conjugate() * pk;
   }
+  // With bone_direction alignment a mapped joint's world rotation is
+  // w * G_ref(f, r) * (N_r^-1 * P_k): the bracket is per joint, fixed for the clip.
+  std::vector<Quat> align_tail(nt, Quat::Identity());
+  for (size_t k = 0; k < nt; ++k) {
+    const JointIndex r = plan.mapping.reference_of_target[k];
+    if (r != kNoParent) align_tail[k] = neutral_inverse[static_cast<size_t>(r)] * plan.retarget_pose_global[k];
+  }
   const RootMap root_map = make_root_map(plan, ground);
   std::vector<Quat> global(nt);
-  std::vector<Vec3> pos(nt);
+  std::vector<Vec3> pos(nt);  // world positions, needed only to express translated joints locally
   const std::vector<JointIndex>& ref_of = plan.mapping.reference_of_target;
 
   for (long long f = range.first; f < range.end(); ++f) {
@@ -123,12 +132,12 @@ Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& 
       Quat g, local;
       if (align) {
         if (r != kNoParent) {
-          g = w * reference_poses.global_rotation(f, r) * neutral_inverse[static_cast<size_t>(r)] *
-              plan.retarget_pose_global[ku];
+          g = w * (reference_poses.global_rotation(f, r) * align_tail[ku]);
         } else {
           g = p == kNoParent ? pose_local[ku] : global[static_cast<size_t>(p)] * pose_local[ku];
         }
-        g.normalize();
+        // g is a product of unit quaternions (norm 1 within a few ulps); only the stored
+        // local rotation is renormalised, which keeps one sqrt off the parent-to-child chain.
         local = p == kNoParent ? g : global[static_cast<size_t>(p)].conjugate() * g;
       } else {
         local = r != kNoParent ? reference.rotation(f, r) : Quat::Identity();
@@ -149,11 +158,11 @@ Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& 
           const auto pu = static_cast<size_t>(p);
           out_target.joint_translations[static_cast<size_t>(f) * nt + ku] = global[pu].conjugate() * (x - pos[pu]);
         }
-      } else {
+      } else if (any_joint_translated) {
         // Only the root is ever "not translated" with no parent, and the root is always translated.
         const auto pu = static_cast<size_t>(p);
         pos[ku] = pos[pu] + global[pu] * tgt.offset(k);
-        if (any_joint_translated) out_target.joint_translations[static_cast<size_t>(f) * nt + ku] = tgt.offset(k);
+        out_target.joint_translations[static_cast<size_t>(f) * nt + ku] = tgt.offset(k);
       }
     }
   }

@@ -53,7 +53,7 @@ struct ProcessedClip {
   std::string skeleton_name;  // the target skeleton's archive key
   const Skeleton* target = nullptr;  // owned by the processor; outlives the run
   Motion motion;                     // target motion
-  std::vector<Vec3> positions;       // [F*J] target joint positions, or empty
+  LargeVector<Vec3> positions;       // [F*J] target joint positions, or empty
   std::vector<std::pair<std::string, double>> metrics;
   std::vector<std::pair<std::string, std::vector<float>>> metric_series;
   std::vector<ConstraintSummary> constraints;

@@ -25,8 +25,8 @@ std::vector<std::string> split_joints(const std::string& joined) {
   return out;
 }
 
-std::vector<Vec3> to_vec3(const std::vector<float>& values) {
-  std::vector<Vec3> out(values.size() / 3);
+LargeVector<Vec3> to_vec3(const std::vector<float>& values) {
+  LargeVector<Vec3> out(values.size() / 3);
   for (size_t i = 0; i < out.size(); ++i) out[i] = Vec3(values[3 * i], values[3 * i + 1], values[3 * i + 2]);
   return out;
 }

@@ -28,7 +28,7 @@ struct ClipRecord {
   // Written last; only "complete" clips are carried over by a resumed job.
   std::string status = "complete";
   Motion motion;                // fps, local rotations [F*J], root translations [F], joint translations
-  std::vector<Vec3> positions;  // world joint positions [F*J] (frame-major) or empty
+  LargeVector<Vec3> positions;  // world joint positions [F*J] (frame-major) or empty
   std::vector<std::pair<std::string, double>> metrics;                    // attrs of metrics/
   std::vector<std::pair<std::string, std::vector<float>>> metric_series;  // float32[F] datasets of metrics/
   std::vector<ConstraintRecord> constraints;

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <limits>
 #include <optional>
+#include <span>
 #include <system_error>
 
 #include "io/hdf5/archive_schema.h"
@@ -55,14 +56,25 @@ H5Handle file_access_plist() {
   if (H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V18) < 0 ||
       H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG) < 0)
     return H5Handle();
+  H5AC_cache_config_t mdc;
+  mdc.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  if (H5Pget_mdc_config(fapl.get(), &mdc) < 0) return H5Handle();
+  mdc.set_initial_size = true;
+  mdc.initial_size = 256 * 1024;
+  mdc.max_size = 256 * 1024;
+  mdc.min_size = 128 * 1024;
+  mdc.incr_mode = H5C_incr__off;
+  mdc.flash_incr_mode = H5C_flash_incr__off;
+  mdc.decr_mode = H5C_decr__off;
+  if (H5Pset_mdc_config(fapl.get(), &mdc) < 0) return H5Handle();
   return fapl;
 }
 
-std::vector<float> to_floats(const std::vector<Vec3>& values) {
-  std::vector<float> out;
-  out.reserve(values.size() * 3);
-  for (const Vec3& v : values) {
-    for (int k = 0; k < 3; ++k) out.push_back(static_cast<float>(v[k]));
+// Sized once and written by index (a push_back loop does not vectorise).
+std::vector<float> to_floats(std::span<const Vec3> values) {
+  std::vector<float> out(values.size() * 3);
+  for (size_t i = 0; i < values.size(); ++i) {
+    for (int k = 0; k < 3; ++k) out[3 * i + static_cast<size_t>(k)] = static_cast<float>(values[i][k]);
   }
   return out;
 }
@@ -366,13 +378,13 @@ Status ArchiveWriter::write_clip_contents(hid_t g, const ClipRecord& clip, const
       h5::write_f32(g, "root_translation", root_dims, root.data(), level, where.child("root_translation")));
 
   // Eigen keeps (x, y, z, w) in memory; the archive layout is w, x, y, z.
-  std::vector<float> rotations;
-  rotations.reserve(motion.local_rotations.size() * 4);
-  for (const Quat& q : motion.local_rotations) {
-    rotations.push_back(static_cast<float>(q.w()));
-    rotations.push_back(static_cast<float>(q.x()));
-    rotations.push_back(static_cast<float>(q.y()));
-    rotations.push_back(static_cast<float>(q.z()));
+  std::vector<float> rotations(motion.local_rotations.size() * 4);
+  for (size_t i = 0; i < motion.local_rotations.size(); ++i) {
+    const Quat& q = motion.local_rotations[i];
+    rotations[4 * i] = static_cast<float>(q.w());
+    rotations[4 * i + 1] = static_cast<float>(q.x());
+    rotations[4 * i + 2] = static_cast<float>(q.y());
+    rotations[4 * i + 3] = static_cast<float>(q.z());
   }
   const hsize_t rot_dims[3] = {frames, num_joints, 4};
   MOTIONMILL_RETURN_IF_ERROR(

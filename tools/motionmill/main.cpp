@@ -6,12 +6,12 @@
 #include "tools/motionmill/commands.h"
 
 int main(int argc, char** argv) {
-  // Every clip allocates [frames x joints] arrays of a few MB. glibc's default mmap
-  // threshold adapts upwards after the first free, after which these arrays come from the
-  // heap; clips of other sizes then fragment it and RSS grows with the library (600 MB
-  // after 60 clips of 3000 frames, for a 20 MB live heap). A fixed 1 MB threshold returns
-  // every large array to the OS when it is freed: peak RSS stays that of the clips in
-  // flight (46 MB for the same job), at the cost of faulting fresh pages per clip.
+  // Release builds replace malloc with oneTBB's scalable allocator (MOTIONMILL_TBBMALLOC),
+  // which reuses freed per-clip arrays per thread; this call then has no effect. With glibc's
+  // malloc (sanitizer builds), the default mmap threshold adapts upwards after the first free,
+  // after which clips of other sizes fragment the heap and RSS grows with the library (600 MB
+  // after 60 clips of 3000 frames, for a 20 MB live heap); a fixed 1 MB threshold returns every
+  // large array to the OS when it is freed, at the cost of faulting fresh pages per clip.
   mallopt(M_MMAP_THRESHOLD, 1 << 20);
   CLI::App app{"motionmill " MOTIONMILL_VERSION " - motion retargeting at dataset scale"};
   app.set_version_flag("--version", "motionmill " MOTIONMILL_VERSION);

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -87,10 +88,13 @@ inline Motion make_humanoid_motion(const Skeleton& skeleton, std::uint64_t seed,
 }
 
 // Joint positions of a whole motion, frame-major.
-inline std::vector<Vec3> positions_of(const Skeleton& s, const Motion& m) { return compute_poses(s, m).positions; }
+inline std::vector<Vec3> positions_of(const Skeleton& s, const Motion& m) {
+  const Poses p = compute_poses(s, m);
+  return {p.positions.begin(), p.positions.end()};
+}
 
 // Largest distance between two position sets of one size.
-inline double max_distance(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+inline double max_distance(std::span<const Vec3> a, std::span<const Vec3> b) {
   EXPECT_EQ(a.size(), b.size());
   double worst = 0.0;
   for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) worst = std::max(worst, (a[i] - b[i]).norm());

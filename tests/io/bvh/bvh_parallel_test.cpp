@@ -57,9 +57,11 @@ Result<BvhData> parse_with_threads(const std::string& text, int threads, const B
   return arena.execute([&] { return parse_bvh(text, "long.bvh", options); });
 }
 
-template <typename T>
-bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+// Any contiguous container (std::vector or the Motion arrays' LargeVector).
+template <typename V>
+bool same_bytes(const V& a, const V& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(typename V::value_type)) == 0);
 }
 
 void expect_bit_identical(const BvhData& a, const BvhData& b) {

@@ -5,17 +5,30 @@
 // payload (F * (4J + 3 + 3J) * 4), so bytes_per_second is MB/s of payload; items = frames.
 // Second argument: TBB threads (tbb::global_control) - compressed chunks are encoded in
 // parallel inside write_clip (issue 7), so levels 1 and 4 should scale with it.
+//
+// Codec only (no HDF5), on one chunk of that clip's local_rotations as write_clip makes it
+// (1024 frames x 31 joints x 4 floats = 496 KiB, shuffled), so the zlib / libdeflate ratio
+// is measured in the same run: BM_ZlibCompress2 (what HDF5's deflate filter and our codec
+// before libdeflate called), BM_LibdeflateReused (one compressor, as the codec's
+// thread_local one), BM_LibdeflateAllocPerCall (allocate + free a compressor per chunk: the
+// cost the thread_local avoids), BM_DeflateBytes (h5::deflate_bytes, the codec's path with
+// its output copy). Bytes = uncompressed chunk bytes; counter ratio = raw / compressed.
 #include <benchmark/benchmark.h>
+#include <libdeflate.h>
 #include <tbb/global_control.h>
+#include <zlib.h>
 
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <span>
+#include <vector>
 
 #include "bench/bench_clip.h"
 #include "io/hdf5/archive_writer.h"
+#include "io/hdf5/chunk_codec.h"
 
 namespace motionmill::bench {
 namespace {
@@ -95,6 +108,103 @@ BENCHMARK(BM_ArchiveWriteClip)
     ->ArgNames({"level", "threads"})
     ->ArgsProduct({{0, 1, 4}, {1, 2}})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
+
+
+// The first full chunk of local_rotations (rows 0..1023, w x y z per joint), shuffled as
+// encode_f32_chunk does before deflating.
+const std::vector<std::uint8_t>& shuffled_chunk() {
+  static std::vector<std::uint8_t> bytes;
+  if (!bytes.empty()) return bytes;
+  const Payload& p = payload();
+  const auto nj = static_cast<size_t>(p.skeleton.num_joints());
+  std::vector<float> values;
+  values.reserve(1024 * nj * 4);
+  for (size_t i = 0; i < 1024 * nj; ++i) {
+    const Quat& q = p.record.motion.local_rotations[i];
+    for (const double c : {q.w(), q.x(), q.y(), q.z()}) values.push_back(static_cast<float>(c));
+  }
+  const std::span<const std::uint8_t> raw(reinterpret_cast<const std::uint8_t*>(values.data()),
+                                          values.size() * sizeof(float));
+  bytes.resize(raw.size());
+  io::h5::shuffle_bytes(raw, sizeof(float), bytes);
+  return bytes;
+}
+
+void finish_codec(benchmark::State& state, size_t in_bytes, size_t out_bytes) {
+  state.SetBytesProcessed(state.iterations() * static_cast<long long>(in_bytes));
+  state.counters["ratio"] = out_bytes > 0 ? static_cast<double>(in_bytes) / static_cast<double>(out_bytes) : 0;
+}
+
+void BM_ZlibCompress2(benchmark::State& state) {
+  const Payload& p = payload();
+  if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
+  const std::vector<std::uint8_t>& in = shuffled_chunk();
+  const int level = static_cast<int>(state.range(0));
+  std::vector<std::uint8_t> out(compressBound(static_cast<uLong>(in.size())));
+  uLongf n = 0;
+  for (auto _ : state) {
+    n = static_cast<uLongf>(out.size());
+    if (compress2(out.data(), &n, in.data(), static_cast<uLong>(in.size()), level) != Z_OK)
+      return state.SkipWithError("compress2 failed");
+    benchmark::DoNotOptimize(out.data());
+  }
+  finish_codec(state, in.size(), n);
+}
+
+void BM_LibdeflateReused(benchmark::State& state) {
+  const Payload& p = payload();
+  if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
+  const std::vector<std::uint8_t>& in = shuffled_chunk();
+  std::unique_ptr<libdeflate_compressor, void (*)(libdeflate_compressor*)> c(
+      libdeflate_alloc_compressor(static_cast<int>(state.range(0))), libdeflate_free_compressor);
+  if (!c) return state.SkipWithError("libdeflate_alloc_compressor failed");
+  std::vector<std::uint8_t> out(libdeflate_zlib_compress_bound(c.get(), in.size()));
+  size_t n = 0;
+  for (auto _ : state) {
+    n = libdeflate_zlib_compress(c.get(), in.data(), in.size(), out.data(), out.size());
+    if (n == 0) return state.SkipWithError("libdeflate_zlib_compress failed");
+    benchmark::DoNotOptimize(out.data());
+  }
+  finish_codec(state, in.size(), n);
+}
+
+void BM_LibdeflateAllocPerCall(benchmark::State& state) {
+  const Payload& p = payload();
+  if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
+  const std::vector<std::uint8_t>& in = shuffled_chunk();
+  const int level = static_cast<int>(state.range(0));
+  std::vector<std::uint8_t> out(libdeflate_zlib_compress_bound(nullptr, in.size()));
+  size_t n = 0;
+  for (auto _ : state) {
+    libdeflate_compressor* c = libdeflate_alloc_compressor(level);
+    if (c == nullptr) return state.SkipWithError("libdeflate_alloc_compressor failed");
+    n = libdeflate_zlib_compress(c, in.data(), in.size(), out.data(), out.size());
+    libdeflate_free_compressor(c);
+    if (n == 0) return state.SkipWithError("libdeflate_zlib_compress failed");
+    benchmark::DoNotOptimize(out.data());
+  }
+  finish_codec(state, in.size(), n);
+}
+
+void BM_DeflateBytes(benchmark::State& state) {
+  const Payload& p = payload();
+  if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
+  const std::vector<std::uint8_t>& in = shuffled_chunk();
+  const int level = static_cast<int>(state.range(0));
+  size_t n = 0;
+  for (auto _ : state) {
+    Result<std::vector<std::uint8_t>> z = io::h5::deflate_bytes(in, level);
+    if (!z.ok()) return state.SkipWithError(z.status().to_string().c_str());
+    n = z->size();
+    benchmark::DoNotOptimize(z->data());
+  }
+  finish_codec(state, in.size(), n);
+}
+
+BENCHMARK(BM_ZlibCompress2)->ArgName("level")->Arg(1)->Arg(4)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_LibdeflateReused)->ArgName("level")->Arg(1)->Arg(4)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_LibdeflateAllocPerCall)->ArgName("level")->Arg(1)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_DeflateBytes)->ArgName("level")->Arg(1)->Arg(4)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 }  // namespace
 }  // namespace motionmill::bench

@@ -9,10 +9,14 @@ endforeach()
 file(READ ${MOTIONMILL_SOURCE_ROOT}/configs/default.toml MOTIONMILL_DEFAULT_JOB_TOML)
 configure_file(config/default_job.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_job.cpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${MOTIONMILL_SOURCE_ROOT}/configs/default.toml)
+# libdeflate (Debian libdeflate-dev, tools/setup.sh) deflates the archive's chunks (issue 7).
+# PUBLIC: bench_hdf5 compares it with zlib directly. Debian ships no CMake config for it.
+find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
+find_library(LIBDEFLATE_LIBRARY NAMES deflate REQUIRED)
 add_library(motionmill_io STATIC ${io_sources} ${CMAKE_CURRENT_BINARY_DIR}/default_job.cpp)
 add_library(motionmill::io ALIAS motionmill_io)
-target_include_directories(motionmill_io PUBLIC ${MOTIONMILL_SOURCE_ROOT} ${HDF5_INCLUDE_DIRS})
-target_link_libraries(motionmill_io PUBLIC motionmill::engine ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus
+target_include_directories(motionmill_io PUBLIC ${MOTIONMILL_SOURCE_ROOT} ${HDF5_INCLUDE_DIRS} ${LIBDEFLATE_INCLUDE_DIR})
+target_link_libraries(motionmill_io PUBLIC motionmill::engine ${HDF5_C_LIBRARIES} ${LIBDEFLATE_LIBRARY} tomlplusplus::tomlplusplus
                       PRIVATE motionmill_warnings)
 target_compile_definitions(motionmill_io PUBLIC ${HDF5_DEFINITIONS} PRIVATE MOTIONMILL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(motionmill_io PRIVATE OpenSSL::Crypto)

@@ -1,10 +1,13 @@
 #include "io/hdf5/chunk_codec.h"
 
-#include <zlib.h>
+#include <libdeflate.h>
 
 #include <bit>
+#include <array>
+#include <cstddef>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <string>
 
 namespace motionmill::io::h5 {
@@ -17,6 +20,38 @@ static_assert(std::endian::native == std::endian::little, "chunk_codec assumes a
 static_assert(sizeof(float) == 4 && std::numeric_limits<float>::is_iec559, "chunk_codec assumes IEEE float32");
 
 Status codec_error(ErrorCode code, std::string message) { return Status(code, std::move(message)); }
+
+// HDF5 stores a chunk's size in 32 bits; nothing larger can be a chunk.
+constexpr std::size_t kMaxChunkBytes = 0xffffffffull;
+
+struct CompressorFree {
+  void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
+};
+struct DecompressorFree {
+  void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
+};
+
+// One compressor per level per thread, made on first use and freed at thread exit: a
+// compressor is not safe to share between threads, and allocating one per chunk costs
+// (see bench_hdf5 BM_LibdeflateAllocPerCall). The output depends only on level and input,
+// so which thread's compressor encodes a chunk does not change its bytes.
+libdeflate_compressor* thread_compressor(int level) {
+  thread_local std::array<std::unique_ptr<libdeflate_compressor, CompressorFree>, 10> compressors;
+  auto& c = compressors[static_cast<std::size_t>(level)];
+  if (!c) c.reset(libdeflate_alloc_compressor(level));
+  return c.get();
+}
+
+libdeflate_decompressor* thread_decompressor() {
+  thread_local std::unique_ptr<libdeflate_decompressor, DecompressorFree> d;
+  if (!d) d.reset(libdeflate_alloc_decompressor());
+  return d.get();
+}
+
+std::vector<std::uint8_t>& thread_scratch() {
+  thread_local std::vector<std::uint8_t> scratch;
+  return scratch;
+}
 
 }  // namespace
 
@@ -53,32 +88,45 @@ void unshuffle_bytes(std::span<const std::uint8_t> in, std::size_t type_size, st
 Result<std::vector<std::uint8_t>> deflate_bytes(std::span<const std::uint8_t> in, int level) {
   if (level < 1 || level > 9)
     return codec_error(ErrorCode::kInvalidArgument, "deflate level " + std::to_string(level) + " is not in 1..9");
-  if (in.size() > std::numeric_limits<uLong>::max() || in.size() > 0xffffffffull)
+  if (in.size() > kMaxChunkBytes)
     return codec_error(ErrorCode::kInvalidArgument, "chunk of " + std::to_string(in.size()) +
-                                                        " bytes is too large for zlib");
-  uLongf out_size = compressBound(static_cast<uLong>(in.size()));
-  std::vector<std::uint8_t> out(out_size);
-  const int rc = compress2(out.data(), &out_size, in.data(), static_cast<uLong>(in.size()), level);
-  if (rc != Z_OK)
-    return codec_error(ErrorCode::kInternal, "zlib compress2 failed (code " + std::to_string(rc) + ")");
-  out.resize(out_size);
-  return out;
+                                                        " bytes is larger than an HDF5 chunk can be (4 GiB)");
+  libdeflate_compressor* c = thread_compressor(level);
+  if (c == nullptr)
+    return codec_error(ErrorCode::kInternal, "cannot allocate a libdeflate compressor (level " +
+                                                 std::to_string(level) + ", out of memory)");
+  // Compress into this thread's scratch buffer (sized to the worst case once), then copy
+  // out exactly the stream: the chunk handed back holds no slack, and no per-chunk
+  // zero-fill of a bound-sized buffer.
+  std::vector<std::uint8_t>& scratch = thread_scratch();
+  const std::size_t bound = libdeflate_zlib_compress_bound(c, in.size());
+  if (scratch.size() < bound) scratch.resize(bound);
+  const std::size_t n = libdeflate_zlib_compress(c, in.data(), in.size(), scratch.data(), bound);
+  if (n == 0)  // cannot happen with a buffer of compress_bound bytes
+    return codec_error(ErrorCode::kInternal, "libdeflate_zlib_compress did not fit its own bound of " +
+                                                 std::to_string(bound) + " bytes");
+  return std::vector<std::uint8_t>(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(n));
 }
 
 Result<std::vector<std::uint8_t>> inflate_bytes(std::span<const std::uint8_t> in, std::size_t decoded_size) {
-  if (in.size() > 0xffffffffull || decoded_size > 0xffffffffull)
-    return codec_error(ErrorCode::kInvalidArgument, "stream too large for zlib");
-  std::vector<std::uint8_t> out(decoded_size + 1);  // +1: detects a stream that decodes to more
-  uLongf out_size = static_cast<uLongf>(out.size());
-  const int rc = uncompress(out.data(), &out_size, in.data(), static_cast<uLong>(in.size()));
-  if (rc != Z_OK && rc != Z_BUF_ERROR)
-    return codec_error(ErrorCode::kBadStructure, "corrupt zlib stream (code " + std::to_string(rc) + ")");
-  if (rc == Z_BUF_ERROR || out_size != decoded_size)
-    return codec_error(ErrorCode::kBadStructure, "zlib stream decodes to " +
-                                                     std::string(rc == Z_BUF_ERROR ? "more than " : "") +
-                                                     std::to_string(out_size) + " bytes, expected " +
-                                                     std::to_string(decoded_size));
-  out.resize(decoded_size);
+  if (in.size() > kMaxChunkBytes || decoded_size > kMaxChunkBytes)
+    return codec_error(ErrorCode::kInvalidArgument, "stream or decoded size larger than an HDF5 chunk can be (4 GiB)");
+  libdeflate_decompressor* d = thread_decompressor();
+  if (d == nullptr) return codec_error(ErrorCode::kInternal, "cannot allocate a libdeflate decompressor (out of memory)");
+  std::vector<std::uint8_t> out(decoded_size);
+  // With an actual-size pointer libdeflate reports a shorter stream as success with its
+  // size and a longer one as LIBDEFLATE_INSUFFICIENT_SPACE, so both mismatches are told apart.
+  std::size_t actual = 0;
+  const libdeflate_result rc = libdeflate_zlib_decompress(d, in.data(), in.size(), out.data(), out.size(), &actual);
+  if (rc == LIBDEFLATE_INSUFFICIENT_SPACE)
+    return codec_error(ErrorCode::kBadStructure, "zlib stream decodes to more than " + std::to_string(decoded_size) +
+                                                     " bytes, expected " + std::to_string(decoded_size));
+  if (rc != LIBDEFLATE_SUCCESS)
+    return codec_error(ErrorCode::kBadStructure, "corrupt zlib stream (libdeflate result " +
+                                                     std::to_string(static_cast<int>(rc)) + ")");
+  if (actual != decoded_size)
+    return codec_error(ErrorCode::kBadStructure, "zlib stream decodes to " + std::to_string(actual) +
+                                                     " bytes, expected " + std::to_string(decoded_size));
   return out;
 }
 

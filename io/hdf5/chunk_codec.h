@@ -7,9 +7,18 @@
 //
 // Why do it ourselves: the serial HDF5 build runs its filters on the calling thread, one
 // chunk after the other, so a compressed write does not scale with threads.
-// Determinism: each chunk is encoded on its own with zlib's compress2 at the given level,
-// so the bytes do not depend on the thread count or the order of work.
-// Thread-safety: the functions are pure (no shared state); call them from any thread.
+// Deflate is libdeflate's (libdeflate_zlib_compress, several times faster than zlib's
+// compress2 at the same level); it writes a standard zlib stream (RFC 1950), which
+// HDF5's deflate filter (zlib inflate) and h5py decode. The bytes differ from what
+// HDF5's own filter (zlib compress2) would store for the same chunk; the decoded values
+// are the same.
+// Determinism: libdeflate's output depends only on the level and the input (no threads,
+// no global state, no timing inside it), and each chunk is encoded on its own, so the
+// stored bytes do not depend on the thread count or the order of work. They may differ
+// between libdeflate versions (as zlib's could between zlib versions).
+// Thread-safety: call from any thread. Each thread keeps its own libdeflate compressor
+// per level, decompressor and scratch buffer (thread_local, made on first use, freed at
+// thread exit); nothing is shared between threads.
 
 #include <cstddef>
 #include <cstdint>
@@ -27,11 +36,15 @@ void shuffle_bytes(std::span<const std::uint8_t> in, std::size_t type_size, std:
 // The inverse of shuffle_bytes (same size rules).
 void unshuffle_bytes(std::span<const std::uint8_t> in, std::size_t type_size, std::span<std::uint8_t> out);
 
-// A zlib stream (RFC 1950, what H5Z_FILTER_DEFLATE inflates) of `in` at `level` 1..9.
-// Rejects a level outside 1..9 and an input zlib cannot take (> 4 GiB) with kInvalidArgument.
+// A zlib stream (RFC 1950, what H5Z_FILTER_DEFLATE inflates) of `in` at `level` 1..9
+// (libdeflate's levels; it accepts 0..12, the archive's contract is zlib's 1..9).
+// Rejects a level outside 1..9 and an input larger than an HDF5 chunk (> 4 GiB - 1) with
+// kInvalidArgument; kInternal if a compressor cannot be allocated.
 Result<std::vector<std::uint8_t>> deflate_bytes(std::span<const std::uint8_t> in, int level);
 // Inflates a zlib stream whose decoded size is known (`decoded_size`); kBadStructure when
-// the stream is corrupt or decodes to another size. Used by tests and checks.
+// the stream is corrupt (bad header, data or Adler-32) or decodes to another size;
+// bytes after the end of the stream are ignored (as zlib's uncompress does). Sizes over
+// 4 GiB - 1 are kInvalidArgument. Used by tests and checks.
 Result<std::vector<std::uint8_t>> inflate_bytes(std::span<const std::uint8_t> in, std::size_t decoded_size);
 
 // One float32 chunk as the pipeline "shuffle, then deflate(level)" stores it: the

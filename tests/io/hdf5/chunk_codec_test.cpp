@@ -1,15 +1,17 @@
-// Parallel chunk compression (issue 7): our shuffle + deflate must give chunks that HDF5's
-// standard filters undo, the datasets must declare those filters, and the stored bytes must
-// not depend on the thread count.
+// Parallel chunk compression (issue 7): our shuffle + deflate (libdeflate) must give chunks
+// that HDF5's standard filters (zlib inflate) undo to the same values, the datasets must
+// declare those filters, and the stored bytes must not depend on the thread count.
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <tbb/global_control.h>
+#include <zlib.h>
 
 #include <cmath>
 #include <cstring>
 #include <numeric>
 #include <random>
+#include <thread>
 
 #include "io/hdf5/archive_writer.h"
 #include "io/hdf5/chunk_codec.h"
@@ -107,7 +109,21 @@ std::vector<RawChunk> read_raw_chunks(hid_t ds, hsize_t frames, hsize_t rows, in
   return out;
 }
 
-TEST(ChunkCodec, OurChunkIsByteIdenticalToHdf5sFilterPipelineAndReadsBack) {
+// Undoes "shuffle, then deflate" of one stored float32 chunk with zlib's own uncompress()
+// (what HDF5's deflate filter calls), so this check does not use our decoder.
+std::vector<float> zlib_decode_f32_chunk(const std::vector<std::uint8_t>& stored, size_t values) {
+  std::vector<std::uint8_t> shuffled(values * 4);
+  uLongf size = static_cast<uLongf>(shuffled.size());
+  EXPECT_EQ(uncompress(shuffled.data(), &size, stored.data(), static_cast<uLong>(stored.size())), Z_OK);
+  EXPECT_EQ(size, shuffled.size());
+  std::vector<std::uint8_t> raw(shuffled.size());
+  h5::unshuffle_bytes(shuffled, 4, raw);
+  std::vector<float> out(values);
+  std::memcpy(out.data(), raw.data(), raw.size());
+  return out;
+}
+
+TEST(ChunkCodec, OurChunksDecodeThroughHdf5sFilterPipelineToTheSameValuesAsItsOwn) {
   ScratchDir dir;
   const std::string path = dir.path("pipe.h5");
   constexpr hsize_t kRows = 1000, kCols = 12, kChunkRows = 256;
@@ -121,12 +137,13 @@ TEST(ChunkCodec, OurChunkIsByteIdenticalToHdf5sFilterPipelineAndReadsBack) {
   ASSERT_GE(H5Pset_chunk(dcpl.get(), 2, chunk), 0);
   ASSERT_GE(H5Pset_shuffle(dcpl.get()), 0);
   ASSERT_GE(H5Pset_deflate(dcpl.get(), 1), 0);
-  // "hdf5": written by HDF5's own filters; "ours": our chunks through H5Dwrite_chunk.
+  // "hdf5": written by HDF5's own filters (zlib); "ours": our chunks through H5Dwrite_chunk.
   H5Handle theirs(H5Dcreate2(file.get(), "hdf5", H5T_IEEE_F32LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
                   H5Kind::kDataset);
   ASSERT_GE(H5Dwrite(theirs.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
   H5Handle ours(H5Dcreate2(file.get(), "ours", H5T_IEEE_F32LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
                 H5Kind::kDataset);
+  std::vector<std::vector<float>> padded_chunks;
   for (hsize_t first = 0; first < kRows; first += kChunkRows) {
     std::vector<float> padded(kChunkRows * kCols, 0.0f);  // the last chunk is an edge chunk
     const hsize_t n = std::min(kChunkRows, kRows - first) * kCols;
@@ -135,23 +152,109 @@ TEST(ChunkCodec, OurChunkIsByteIdenticalToHdf5sFilterPipelineAndReadsBack) {
     ASSERT_TRUE(z.ok()) << z.status().to_string();
     const hsize_t offset[2] = {first, 0};
     ASSERT_GE(H5Dwrite_chunk(ours.get(), H5P_DEFAULT, 0, offset, z->size(), z->data()), 0);
+    padded_chunks.push_back(std::move(padded));
   }
-  // Decompressed by HDF5's shuffle + deflate filters: the same values.
-  std::vector<float> back(values.size(), -7.0f);
-  ASSERT_GE(H5Dread(ours.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, back.data()), 0);
+  ours.reset();
+  theirs.reset();
+  file.reset();
+  // Reopened, so the values come from the file through HDF5's shuffle + deflate filters.
+  H5Handle reread(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Kind::kFile);
+  ASSERT_TRUE(reread.valid());
+  H5Handle ds_ours(H5Dopen2(reread.get(), "ours", H5P_DEFAULT), H5Kind::kDataset);
+  H5Handle ds_theirs(H5Dopen2(reread.get(), "hdf5", H5P_DEFAULT), H5Kind::kDataset);
+  std::vector<float> back(values.size(), -7.0f), back_theirs(values.size(), -9.0f);
+  ASSERT_GE(H5Dread(ds_ours.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, back.data()), 0);
+  ASSERT_GE(H5Dread(ds_theirs.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, back_theirs.data()), 0);
   EXPECT_EQ(back, values);
-  // zlib's compress2 is what the deflate filter calls, so even the bytes agree.
-  const std::vector<RawChunk> a = read_raw_chunks(theirs.get(), kRows, kChunkRows, 2);
-  const std::vector<RawChunk> b = read_raw_chunks(ours.get(), kRows, kChunkRows, 2);
+  EXPECT_EQ(back_theirs, values);
+  // Chunk by chunk: libdeflate's stream is not zlib's (so the bytes differ), but both
+  // decode with zlib's uncompress and with our inflate_bytes to the padded chunk.
+  const std::vector<RawChunk> a = read_raw_chunks(ds_theirs.get(), kRows, kChunkRows, 2);
+  const std::vector<RawChunk> b = read_raw_chunks(ds_ours.get(), kRows, kChunkRows, 2);
   ASSERT_EQ(a.size(), 4u);
   ASSERT_EQ(b.size(), a.size());
   for (size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(b[i].mask, 0u) << i;
     EXPECT_EQ(a[i].mask, 0u) << i;
-    EXPECT_EQ(b[i].bytes, a[i].bytes) << "chunk " << i;
+    EXPECT_EQ(zlib_decode_f32_chunk(b[i].bytes, kChunkRows * kCols), padded_chunks[i]) << "ours, chunk " << i;
+    EXPECT_EQ(zlib_decode_f32_chunk(a[i].bytes, kChunkRows * kCols), padded_chunks[i]) << "hdf5, chunk " << i;
+    Result<std::vector<std::uint8_t>> shuffled = h5::inflate_bytes(a[i].bytes, kChunkRows * kCols * 4);
+    ASSERT_TRUE(shuffled.ok()) << "our inflate of zlib's chunk " << i << ": " << shuffled.status().to_string();
+    std::vector<std::uint8_t> raw(shuffled->size());
+    h5::unshuffle_bytes(*shuffled, 4, raw);
+    EXPECT_EQ(std::memcmp(raw.data(), padded_chunks[i].data(), raw.size()), 0) << "chunk " << i;
   }
 }
 
+TEST(ChunkCodec, OurStreamInflatesWithZlibUncompressAtEveryLevel) {
+  const std::vector<float> values = wave(64 * 1024, 17);
+  const std::span<const std::uint8_t> raw(reinterpret_cast<const std::uint8_t*>(values.data()),
+                                          values.size() * 4);
+  for (int level = 1; level <= 9; ++level) {
+    Result<std::vector<std::uint8_t>> z = h5::deflate_bytes(raw, level);
+    ASSERT_TRUE(z.ok()) << z.status().to_string();
+    std::vector<std::uint8_t> back(raw.size() + 16, 0xAB);
+    uLongf size = static_cast<uLongf>(back.size());
+    ASSERT_EQ(uncompress(back.data(), &size, z->data(), static_cast<uLong>(z->size())), Z_OK) << level;
+    ASSERT_EQ(size, raw.size()) << level;
+    EXPECT_TRUE(std::equal(raw.begin(), raw.end(), back.begin())) << level;
+  }
+  // And the empty input (a valid, empty zlib stream).
+  Result<std::vector<std::uint8_t>> empty = h5::deflate_bytes({}, 1);
+  ASSERT_TRUE(empty.ok()) << empty.status().to_string();
+  std::uint8_t sink = 0;
+  uLongf size = 1;
+  EXPECT_EQ(uncompress(&sink, &size, empty->data(), static_cast<uLong>(empty->size())), Z_OK);
+  EXPECT_EQ(size, 0u);
+  Result<std::vector<std::uint8_t>> back = h5::inflate_bytes(*empty, 0);
+  ASSERT_TRUE(back.ok()) << back.status().to_string();
+  EXPECT_TRUE(back->empty());
+}
+
+TEST(ChunkCodec, InflateReportsCorruptAndWrongSizeStreams) {
+  const std::vector<float> values = wave(4096, 5);
+  const std::span<const std::uint8_t> raw(reinterpret_cast<const std::uint8_t*>(values.data()),
+                                          values.size() * 4);
+  Result<std::vector<std::uint8_t>> z = h5::deflate_bytes(raw, 6);
+  ASSERT_TRUE(z.ok());
+  // Longer and shorter than expected: both named with the sizes.
+  Result<std::vector<std::uint8_t>> longer = h5::inflate_bytes(*z, raw.size() - 1);
+  ASSERT_EQ(longer.status().code(), ErrorCode::kBadStructure);
+  EXPECT_NE(longer.status().message().find("more than " + std::to_string(raw.size() - 1)), std::string::npos)
+      << longer.status().message();
+  Result<std::vector<std::uint8_t>> shorter = h5::inflate_bytes(*z, raw.size() + 1);
+  ASSERT_EQ(shorter.status().code(), ErrorCode::kBadStructure);
+  EXPECT_NE(shorter.status().message().find("decodes to " + std::to_string(raw.size()) + " bytes, expected " +
+                                            std::to_string(raw.size() + 1)),
+            std::string::npos)
+      << shorter.status().message();
+  // A flipped bit in the Adler-32 trailer, and a truncated stream.
+  std::vector<std::uint8_t> bad_sum = *z;
+  bad_sum.back() ^= 0x01;
+  EXPECT_EQ(h5::inflate_bytes(bad_sum, raw.size()).status().code(), ErrorCode::kBadStructure);
+  const std::vector<std::uint8_t> cut(z->begin(), z->begin() + static_cast<long>(z->size() / 2));
+  EXPECT_EQ(h5::inflate_bytes(cut, raw.size()).status().code(), ErrorCode::kBadStructure);
+  EXPECT_EQ(h5::inflate_bytes({}, raw.size()).status().code(), ErrorCode::kBadStructure);
+}
+
+// The compressors are reused per thread: a chunk's bytes must not depend on what that
+// thread compressed before, nor on which thread compresses it.
+TEST(ChunkCodec, ReusedThreadCompressorGivesTheSameBytesAsAFreshThread) {
+  const std::vector<float> a = wave(256 * 31 * 4, 1), b = wave(100 * 3, 2);
+  for (const int level : {1, 4, 9}) {
+    Result<std::vector<std::uint8_t>> first = h5::encode_f32_chunk(a, level);
+    ASSERT_TRUE(first.ok());
+    ASSERT_TRUE(h5::encode_f32_chunk(b, level).ok());
+    Result<std::vector<std::uint8_t>> again = h5::encode_f32_chunk(a, level);
+    ASSERT_TRUE(again.ok());
+    EXPECT_EQ(*again, *first) << level;
+    Result<std::vector<std::uint8_t>> fresh = Status(ErrorCode::kInternal, "not run");
+    std::thread t([&] { fresh = h5::encode_f32_chunk(a, level); });
+    t.join();
+    ASSERT_TRUE(fresh.ok()) << fresh.status().to_string();
+    EXPECT_EQ(*fresh, *first) << level;
+  }
+}
 
 // Writes one clip of `frames` frames (3 chunks of 1024 rows, the last one partial).
 void write_archive(const std::string& path, int level, const ClipRecord& clip, const Skeleton& skeleton) {

@@ -73,5 +73,52 @@ TEST(H5py, ReadsTheArchiveWithStrStringsAndWFirstQuaternions) {
             "(30, 7, 4) float32 [0.5, 0.5, -0.5, 0.5] ['j0', 'j1']\n");
 }
 
+// Compressed chunks are ours (libdeflate, H5Dwrite_chunk, issue 7): h5py must undo them
+// with the standard gzip + shuffle filters to exactly the values of an uncompressed archive
+// of the same clip, across several chunks with a partial last one.
+TEST(H5py, ReadsOurDeflatedChunksToTheValuesOfAnUncompressedArchive) {
+  const std::string python = find_python_with_h5py();
+  if (python.empty()) GTEST_SKIP() << "python3 with h5py not found (apt install python3-h5py)";
+  ScratchDir dir;
+  const Skeleton skeleton = make_archive_skeleton();
+  const ClipRecord clip = make_full_clip("walk", skeleton, 13, 2500);  // chunks of 1024 rows: 3
+  for (const int level : {0, 1, 9}) {
+    ArchiveOptions options;
+    options.compression = level;
+    Result<ArchiveWriter> writer = ArchiveWriter::create(dir.path("l" + std::to_string(level) + ".h5"), options);
+    ASSERT_TRUE(writer.ok()) << writer.status().to_string();
+    ASSERT_TRUE(writer->write_skeleton("target", skeleton).ok());
+    const Status s = writer->write_clip(clip);
+    ASSERT_TRUE(s.ok()) << s.to_string();
+    ASSERT_TRUE(writer->close().ok());
+  }
+  const std::string script = dir.path("compare.py");
+  {
+    std::ofstream py(script);
+    py << "import h5py, numpy, sys\n"
+          "plain = h5py.File(sys.argv[1], 'r')['clips/walk']\n"
+          "for path in sys.argv[2:]:\n"
+          "    c = h5py.File(path, 'r')['clips/walk']\n"
+          "    for name in ('local_rotations', 'positions', 'root_translation'):\n"
+          "        d = c[name]\n"
+          "        n = d.id.get_num_chunks()\n"
+          "        stored = sum(d.id.get_chunk_info(i).size for i in range(n))\n"
+          "        print(name, d.compression, d.compression_opts, d.shuffle, n,\n"
+          "              numpy.array_equal(d[()], plain[name][()]), stored < d.size * 4)\n";
+  }
+  std::string out;
+  ASSERT_TRUE(run(python + " " + script + " " + dir.path("l0.h5") + " " + dir.path("l1.h5") + " " +
+                      dir.path("l9.h5"),
+                  out))
+      << out;
+  EXPECT_EQ(out,
+            "local_rotations gzip 1 True 3 True True\n"
+            "positions gzip 1 True 3 True True\n"
+            "root_translation gzip 1 True 3 True True\n"
+            "local_rotations gzip 9 True 3 True True\n"
+            "positions gzip 9 True 3 True True\n"
+            "root_translation gzip 9 True 3 True True\n");
+}
+
 }  // namespace
 }  // namespace motionmill::io

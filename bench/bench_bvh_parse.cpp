@@ -2,6 +2,8 @@
 // bytes of its MOTION rows (the limit: no reader can scan those numbers faster this way).
 // Items = frames; bytes = MOTION row bytes for both, so MB/s and numbers/s compare directly.
 // Report: parse_ratio = BM_BvhParse bytes/s / BM_FromCharsLimit bytes/s (DESIGN §9).
+// BM_FastPathLimit is the same bare loop on the reader's own number path
+// (detail::parse_decimal_fast, from_chars where it declines): the second limit.
 #include <benchmark/benchmark.h>
 
 #include <charconv>
@@ -98,6 +100,38 @@ void BM_FromCharsLimit(benchmark::State& state) {
   set_counters(state, c);
 }
 
+void BM_FastPathLimit(benchmark::State& state) {
+  const Clip& c = clip(static_cast<int>(state.range(0)));
+  if (c.frames == 0) {
+    state.SkipWithError("clip missing or unreadable");
+    return;
+  }
+  state.SetLabel(kClips[state.range(0)]);
+  for (auto _ : state) {
+    const char* p = c.text.data() + c.rows_begin;
+    const char* const end = c.text.data() + c.text.size();
+    double sum = 0;
+    long long count = 0;
+    while (p != end) {
+      while (p != end && io::detail::is_space(*p)) ++p;
+      if (p == end) break;
+      double v;
+      if (const char* stop = io::detail::parse_decimal_fast(p, end, v)) {
+        p = stop;
+      } else {
+        const auto r = std::from_chars(p, end, v);
+        if (r.ec != std::errc()) break;
+        p = r.ptr;
+      }
+      sum += v;
+      ++count;
+    }
+    benchmark::DoNotOptimize(sum);
+    benchmark::DoNotOptimize(count);
+  }
+  set_counters(state, c);
+}
+
 // A ~100 MB clip: the rokoko60 rows repeated (to ~70k frames), parsed on 1 or 2 threads
 // (the parallel path; the ratio of the two is the parallel speed-up).
 const Clip& long_clip() {
@@ -147,6 +181,7 @@ void BM_BvhParseLong(benchmark::State& state) {
 BENCHMARK(BM_BvhParseLong)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_BvhParse)->DenseRange(0, static_cast<int>(std::size(kClips)) - 1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FromCharsLimit)->DenseRange(0, static_cast<int>(std::size(kClips)) - 1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FastPathLimit)->DenseRange(0, static_cast<int>(std::size(kClips)) - 1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace motionmill::bench

@@ -1,7 +1,7 @@
 // Euler -> quaternion per frame on a real clip (CMU 12_01 walk, 31 joints):
 // engine/math/euler.h (libm sin/cos per axis) vs the BVH reader's fast path
 // (io/bvh/detail/bvh_euler.h: vectorised half-angle sincos of a whole row, then the axis
-// product). Items = frames, so items_per_second is frames/s; ns/frame = 1e9 / that.
+// products in lanes over its joints). Items = frames, so items_per_second is frames/s; ns/frame = 1e9 / that.
 // The angles are the clip's own (recovered from its rotations in each joint's declared
 // order), so their range is what a reader sees.
 #include <benchmark/benchmark.h>
@@ -77,16 +77,25 @@ void BM_EulerLibm(benchmark::State& state) {
 void BM_EulerReaderFastPath(benchmark::State& state) {
   const EulerRows& r = rows();
   if (!r.error.empty()) return state.SkipWithError(r.error.c_str());
-  const size_t n = static_cast<size_t>(3 * r.joints);
-  std::vector<double> s(n), c(n);
-  std::vector<Quat> out(static_cast<size_t>(r.joints));
+  const auto nj = static_cast<size_t>(r.joints);
+  const size_t n = 3 * nj;
+  // The reader's layout: a row's angles in three planes (p-th declared angle of every joint).
+  std::vector<double> planes(r.degrees.size());
+  for (long long f = 0; f < r.frames; ++f) {
+    const size_t base = static_cast<size_t>(f) * n;
+    for (size_t j = 0; j < nj; ++j)
+      for (size_t p = 0; p < 3; ++p) planes[base + p * nj + j] = r.degrees[base + 3 * j + p];
+  }
+  std::vector<double> parity(nj);
+  for (size_t j = 0; j < nj; ++j) parity[j] = io::detail::axes_parity(r.axes[j]);
+  std::vector<double> s(n), c(n), products(4 * nj);
+  std::vector<Quat> out(nj);
   for (auto _ : state) {
     for (long long f = 0; f < r.frames; ++f) {
-      const double* a = r.degrees.data() + static_cast<size_t>(f) * n;
+      const double* a = planes.data() + static_cast<size_t>(f) * n;
       io::detail::half_angle_sincos_deg(a, s.data(), c.data(), n);
-      for (int j = 0; j < r.joints; ++j)
-        out[static_cast<size_t>(j)] =
-            io::detail::axis_quats_product(r.axes[static_cast<size_t>(j)], s.data() + 3 * j, c.data() + 3 * j);
+      io::detail::axis_products(s.data(), c.data(), parity.data(), nj, products.data());
+      for (size_t j = 0; j < nj; ++j) out[j] = io::detail::quat_from_products(r.axes[j], products.data(), nj, j);
       benchmark::DoNotOptimize(out.data());
       benchmark::ClobberMemory();
     }

@@ -155,8 +155,9 @@ class BvhParser {
   // Per-task buffers of the row -> frame conversion.
   struct FrameScratch {
     std::vector<double> row;  // [num_values_ + 1], the last one stays 0 (undeclared axes)
-    std::vector<double> angles, sines, cosines;
-    std::vector<std::uint8_t> animated;  // [J]
+    std::vector<double> angles, sines, cosines;  // [3 * rotating joints], plane per declared angle
+    std::vector<double> products;                // [4 * rotating joints] (axis_products)
+    std::vector<std::uint8_t> animated;          // [J]
   };
   FrameScratch make_scratch() const;
   void store_frame(const double* row, size_t frame, FrameScratch& s);
@@ -188,7 +189,13 @@ class BvhParser {
   long long data_line_ = 0;  // line of the Frame Time (the last line before the rows)
   std::vector<JointPlan> plans_;
   std::vector<int> value_joint_;  // row index -> joint
-  std::vector<int> angle_source_;  // rotation angles of a row gathered, 3 per rotating joint
+  // The per-row plan, precomputed so the hot loop has no per-value branch on channel kinds.
+  std::vector<int> angle_source_;    // [3][R] row index of the p-th declared angle of rotating joint r
+  std::vector<int> rotating_joint_;  // [R] joint of rotating joint r
+  std::vector<EulerAxes> rotating_axes_;  // [R]
+  std::vector<double> rotating_parity_;   // [R] detail::axes_parity
+  std::vector<int> still_joint_;          // joints without rotation channels (identity)
+  std::vector<int> positioned_joint_;     // the root, then non-root joints with a position slot
   std::vector<Vec3> offsets_;      // [J]
   int num_position_slots_ = 0;
   Motion motion_;
@@ -547,8 +554,10 @@ Status BvhParser::read_one_row(long long frame, long long line, const char*& p, 
                        -1);
     }
     double v;
-    const auto r = std::from_chars(p, end, v);
-    if (r.ec == std::errc() && (r.ptr == end || is_space(*r.ptr)) && std::isfinite(v)) {
+    if (const char* stop = detail::parse_decimal_fast(p, end, v)) {
+      p = stop;
+    } else if (const auto r = std::from_chars(p, end, v);
+               r.ec == std::errc() && (r.ptr == end || is_space(*r.ptr)) && std::isfinite(v)) {
       p = r.ptr;
     } else {
       const char* tok_end = p;
@@ -592,6 +601,7 @@ BvhParser::FrameScratch BvhParser::make_scratch() const {
   s.angles.resize(angle_source_.size());
   s.sines.resize(angle_source_.size());
   s.cosines.resize(angle_source_.size());
+  s.products.resize(rotating_joint_.size() * 4);
   s.animated.assign(desc_.joints.size(), 0);
   return s;
 }
@@ -602,32 +612,28 @@ void BvhParser::store_frame(const double* row, size_t frame, FrameScratch& s) {
   const size_t nj = plans_.size();
   const auto slots = static_cast<size_t>(num_position_slots_);
   const size_t num_angles = angle_source_.size();
+  const size_t num_rotating = rotating_joint_.size();
   const int* src = angle_source_.data();
   double* angles = s.angles.data();
   for (size_t a = 0; a < num_angles; ++a) angles[a] = row[src[a]];
   detail::half_angle_sincos_deg(angles, s.sines.data(), s.cosines.data(), num_angles);
-  size_t angle = 0;
+  detail::axis_products(s.sines.data(), s.cosines.data(), rotating_parity_.data(), num_rotating, s.products.data());
   Quat* rotations = motion_.local_rotations.data() + frame * nj;
+  for (size_t r = 0; r < num_rotating; ++r)
+    rotations[rotating_joint_[r]] = detail::quat_from_products(rotating_axes_[r], s.products.data(), num_rotating, r);
+  for (const int j : still_joint_) rotations[j] = Quat::Identity();
   Vec3* slot_out = slot_translations_.data() + frame * slots;
-  for (size_t j = 0; j < nj; ++j) {
-    const JointPlan& plan = plans_[j];
-    if (plan.has_rotation) {
-      rotations[j] = detail::axis_quats_product(plan.axes, s.sines.data() + angle, s.cosines.data() + angle);
-      angle += 3;
-    } else {
-      rotations[j] = Quat::Identity();
+  for (const int j : positioned_joint_) {
+    const JointPlan& plan = plans_[static_cast<size_t>(j)];
+    Vec3 t = offsets_[static_cast<size_t>(j)];
+    for (int a = 0; a < 3; ++a) {
+      if (plan.position_value[a] >= 0) t[a] = row[plan.position_value[a]];
     }
-    if (j == 0 || plan.position_slot >= 0) {
-      Vec3 t = offsets_[j];
-      for (int a = 0; a < 3; ++a) {
-        if (plan.position_value[a] >= 0) t[a] = row[plan.position_value[a]];
-      }
-      if (j == 0) {
-        motion_.root_translations[frame] = t;
-      } else {
-        if (t != offsets_[j]) s.animated[j] = 1;
-        slot_out[plan.position_slot] = t;
-      }
+    if (j == 0) {
+      motion_.root_translations[frame] = t;
+    } else {
+      if (t != offsets_[static_cast<size_t>(j)]) s.animated[static_cast<size_t>(j)] = 1;
+      slot_out[plan.position_slot] = t;
     }
   }
 }
@@ -819,11 +825,21 @@ Status BvhParser::parse_rows() {
       }
     }
   }
-  // Rotation angles of a row gathered into one array, so that their sines and cosines come
-  // from one vectorised loop.
-  for (const JointPlan& plan : plans_) {
-    if (!plan.has_rotation) continue;
-    angle_source_.insert(angle_source_.end(), plan.rotation_value, plan.rotation_value + 3);
+  // Rotation angles of a row gathered into three planes (first, second, third declared angle
+  // of every rotating joint), so that sines, cosines and axis products come from vectorised loops.
+  for (int j = 0; j < num_joints; ++j) {
+    const JointPlan& plan = plans_[static_cast<size_t>(j)];
+    if (plan.has_rotation) {
+      rotating_joint_.push_back(j);
+      rotating_axes_.push_back(plan.axes);
+      rotating_parity_.push_back(detail::axes_parity(plan.axes));
+    } else {
+      still_joint_.push_back(j);
+    }
+    if (j == 0 || plan.position_slot >= 0) positioned_joint_.push_back(j);
+  }
+  for (int a = 0; a < 3; ++a) {
+    for (const int j : rotating_joint_) angle_source_.push_back(plans_[static_cast<size_t>(j)].rotation_value[a]);
   }
   animated_.assign(static_cast<size_t>(num_joints), 0);
   for (const JointDesc& jd : desc_.joints) offsets_.push_back(jd.offset);

@@ -1,9 +1,11 @@
 #pragma once
-// Number scanning shared by the BVH reader and its benchmark: std::from_chars on the bytes in
-// place, plus the few spellings from_chars does not take ('+1.5', underflow to a subnormal).
+// Number scanning shared by the BVH reader and its benchmark: an exact fast path for the short
+// decimals of MOTION rows, std::from_chars on the bytes in place for everything else, plus the
+// few spellings from_chars does not take ('+1.5', underflow to a subnormal).
 
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 
@@ -12,6 +14,74 @@ namespace motionmill::io::detail {
 inline bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
 // Whitespace that does not end a line.
 inline bool is_line_blank(char c) { return c == ' ' || c == '\t' || c == '\v' || c == '\f'; }
+
+// Clinger's fast path. When [p, end) starts with  -?D*(.D*)?([eE][+-]?D+)?  (at least one
+// digit D in the mantissa) followed by `end` or whitespace, with at most 19 significant digits,
+// a mantissa m <= 2^53 and a decimal exponent |e| <= 22, the value is m * 10^e or m / 10^-e:
+// both operands are exact doubles, so one IEEE operation gives the correctly rounded result,
+// which is the double std::from_chars gives (round to nearest, the default mode). Returns the
+// end of the number and sets `out`; returns nullptr (out untouched) for anything else, and
+// the caller then takes from_chars. A zero mantissa gives +-0 whatever the exponent.
+inline const char* parse_decimal_fast(const char* p, const char* end, double& out) {
+  static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                        1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  const char* q = p;
+  const bool negative = q != end && *q == '-';
+  if (negative) ++q;
+  std::uint64_t m = 0;
+  int significant = 0;  // digits in m from its first non-zero one
+  int exp10 = 0;
+  int num_digits = 0;
+  // Returns false when a 20th significant digit would overflow the fast path.
+  auto take = [&](unsigned digit) {
+    if (m == 0 && digit == 0) return true;
+    if (significant == 19) return false;
+    m = m * 10 + digit;
+    ++significant;
+    return true;
+  };
+  for (; q != end; ++q) {
+    const auto digit = static_cast<unsigned>(static_cast<unsigned char>(*q) - '0');
+    if (digit > 9) break;
+    if (!take(digit)) return nullptr;
+    ++num_digits;
+  }
+  if (q != end && *q == '.') {
+    for (++q; q != end; ++q) {
+      const auto digit = static_cast<unsigned>(static_cast<unsigned char>(*q) - '0');
+      if (digit > 9) break;
+      if (!take(digit)) return nullptr;
+      ++num_digits;
+      --exp10;
+    }
+  }
+  if (num_digits == 0) return nullptr;
+  if (q != end && (*q == 'e' || *q == 'E')) {
+    ++q;
+    const bool exp_negative = q != end && *q == '-';
+    if (q != end && (*q == '-' || *q == '+')) ++q;
+    int e = 0;
+    int exp_digits = 0;
+    for (; q != end; ++q) {
+      const auto digit = static_cast<unsigned>(static_cast<unsigned char>(*q) - '0');
+      if (digit > 9) break;
+      if (++exp_digits > 4) return nullptr;
+      e = e * 10 + static_cast<int>(digit);
+    }
+    if (exp_digits == 0) return nullptr;
+    exp10 += exp_negative ? -e : e;
+  }
+  if (q != end && !is_space(*q)) return nullptr;
+  double v;
+  if (m == 0) {
+    v = 0.0;
+  } else {
+    if (m > (std::uint64_t{1} << 53) || exp10 < -22 || exp10 > 22) return nullptr;
+    v = exp10 >= 0 ? static_cast<double>(m) * kPow10[exp10] : static_cast<double>(m) / kPow10[-exp10];
+  }
+  out = negative ? -v : v;
+  return q;
+}
 
 enum class NumberStatus { kOk, kNotANumber, kNotFinite, kOutOfRange };
 

@@ -30,6 +30,105 @@ Status check_reference(const RetargetPlan& plan, const Motion& reference, const 
   return {};
 }
 
+// Quaternion components of kLanes frames side by side, so the per-joint math of the
+// bone_direction transfer runs on SIMD lanes (GCC vectorises the lane loops at -O3).
+constexpr int kLanes = 8;
+struct QuatLanes {
+  double w[kLanes], x[kLanes], y[kLanes], z[kLanes];
+};
+
+// out = a * b on every lane (Hamilton product, Eigen's (w, x, y, z) convention).
+inline void mul_lanes(const QuatLanes& a, const QuatLanes& b, QuatLanes& out) {
+  for (int l = 0; l < kLanes; ++l) {
+    const double w = a.w[l] * b.w[l] - a.x[l] * b.x[l] - a.y[l] * b.y[l] - a.z[l] * b.z[l];
+    const double x = a.w[l] * b.x[l] + a.x[l] * b.w[l] + a.y[l] * b.z[l] - a.z[l] * b.y[l];
+    const double y = a.w[l] * b.y[l] - a.x[l] * b.z[l] + a.y[l] * b.w[l] + a.z[l] * b.x[l];
+    const double z = a.w[l] * b.z[l] + a.x[l] * b.y[l] - a.y[l] * b.x[l] + a.z[l] * b.w[l];
+    out.w[l] = w;
+    out.x[l] = x;
+    out.y[l] = y;
+    out.z[l] = z;
+  }
+}
+// out = conj(a) * b on every lane.
+inline void conj_mul_lanes(const QuatLanes& a, const QuatLanes& b, QuatLanes& out) {
+  for (int l = 0; l < kLanes; ++l) {
+    const double w = a.w[l] * b.w[l] + a.x[l] * b.x[l] + a.y[l] * b.y[l] + a.z[l] * b.z[l];
+    const double x = a.w[l] * b.x[l] - a.x[l] * b.w[l] - a.y[l] * b.z[l] + a.z[l] * b.y[l];
+    const double y = a.w[l] * b.y[l] + a.x[l] * b.z[l] - a.y[l] * b.w[l] - a.z[l] * b.x[l];
+    const double z = a.w[l] * b.z[l] - a.x[l] * b.y[l] + a.y[l] * b.x[l] - a.z[l] * b.w[l];
+    out.w[l] = w;
+    out.x[l] = x;
+    out.y[l] = y;
+    out.z[l] = z;
+  }
+}
+inline QuatLanes broadcast(const Quat& q) {
+  QuatLanes out;
+  for (int l = 0; l < kLanes; ++l) {
+    out.w[l] = q.w();
+    out.x[l] = q.x();
+    out.y[l] = q.y();
+    out.z[l] = q.z();
+  }
+  return out;
+}
+
+// The bone_direction transfer of the rotations of frames [first, end) when no non-root
+// target joint is translated: for a mapped joint G_k = w * G_ref(f, r) * tail_k, for an
+// unmapped one G_k = G_parent * pose_local_k; stored L_k = canonical(normalise(G_parent^-1 G_k)).
+// Each frame is computed from its own inputs only, whichever lane it lands in.
+void transfer_rotations_in_lanes(const Skeleton& tgt, const std::vector<JointIndex>& ref_of, const Quat& w,
+                                 const std::vector<Quat>& align_tail, const std::vector<Quat>& pose_local,
+                                 const Poses& reference_poses, long long first, long long end,
+                                 std::vector<QuatLanes>& global, Motion& out_target) {
+  const int nj = tgt.num_joints();
+  const QuatLanes w_lanes = broadcast(w);
+  for (long long f0 = first; f0 < end; f0 += kLanes) {
+    const int n = static_cast<int>(std::min<long long>(kLanes, end - f0));
+    for (JointIndex k = 0; k < nj; ++k) {
+      const auto ku = static_cast<size_t>(k);
+      const JointIndex p = tgt.parent(k);
+      const JointIndex r = ref_of[ku];
+      QuatLanes& g = global[ku];
+      if (r != kNoParent) {
+        QuatLanes ref;
+        for (int l = 0; l < kLanes; ++l) {  // lanes past the clip's end repeat its last frame
+          const Quat& q = reference_poses.global_rotation(f0 + std::min(l, n - 1), r);
+          ref.w[l] = q.w();
+          ref.x[l] = q.x();
+          ref.y[l] = q.y();
+          ref.z[l] = q.z();
+        }
+        QuatLanes t;
+        mul_lanes(ref, broadcast(align_tail[ku]), t);
+        mul_lanes(w_lanes, t, g);
+      } else if (p == kNoParent) {
+        g = broadcast(pose_local[ku]);
+      } else {
+        mul_lanes(global[static_cast<size_t>(p)], broadcast(pose_local[ku]), g);
+      }
+      QuatLanes local;
+      if (p == kNoParent) {
+        local = g;
+      } else {
+        conj_mul_lanes(global[static_cast<size_t>(p)], g, local);
+      }
+      for (int l = 0; l < kLanes; ++l) {
+        const double norm = std::sqrt(local.w[l] * local.w[l] + local.x[l] * local.x[l] + local.y[l] * local.y[l] +
+                                      local.z[l] * local.z[l]);
+        // canonical (w >= 0) folded into the normalising scale.
+        const double scale = (local.w[l] < 0 ? -1.0 : 1.0) / norm;
+        local.w[l] *= scale;
+        local.x[l] *= scale;
+        local.y[l] *= scale;
+        local.z[l] *= scale;
+      }
+      for (int l = 0; l < n; ++l) out_target.rotation(f0 + l, k) = Quat(local.w[l], local.x[l], local.y[l], local.z[l]);
+    }
+  }
+}
+
 }  // namespace
 
 ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, const Poses& poses) {
@@ -122,6 +221,17 @@ Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& 
   std::vector<Quat> global(nt);
   std::vector<Vec3> pos(nt);  // world positions, needed only to express translated joints locally
   const std::vector<JointIndex>& ref_of = plan.mapping.reference_of_target;
+
+  if (align && !any_joint_translated) {
+    std::vector<QuatLanes> lanes(nt);
+    transfer_rotations_in_lanes(tgt, ref_of, w, align_tail, pose_local, reference_poses, range.first, range.end(),
+                                lanes, out_target);
+    const JointIndex r0 = ref_of[0];
+    for (long long f = range.first; f < range.end(); ++f)
+      out_target.root_translations[static_cast<size_t>(f)] =
+          r0 != kNoParent ? root_map.apply(reference_poses.position(f, r0)) : tgt.offset(0);
+    return {};
+  }
 
   for (long long f = range.first; f < range.end(); ++f) {
     std::span<Quat> out_local = out_target.frame_rotations(f);

@@ -224,20 +224,28 @@ TEST(Transfer, UpAxisChangeRotatesTheReferenceWorld) {
 }
 
 TEST(Transfer, ShardedRangesEqualOneRangeBitForBit) {
-  const Skeleton ref = make_humanoid(true);
-  ScaleSpec spec;
-  spec.entries = {{"arms", 1.3}};
-  const Skeleton target = *scale_skeleton(ref, nullptr, spec);
-  const Motion clip = make_humanoid_motion(ref, 12, 37);
-  const test::RetargetRun whole = run_retarget(ref, clip, target);
-  Motion sharded = make_target_motion(whole.plan, clip);
-  for (const FrameRange r : {FrameRange{20, 17}, FrameRange{0, 5}, FrameRange{5, 15}})
-    ASSERT_TRUE(transfer(whole.plan, clip, whole.reference_poses, whole.ground, r, sharded).ok());
-  ASSERT_EQ(sharded.local_rotations.size(), whole.motion.local_rotations.size());
-  for (size_t i = 0; i < sharded.local_rotations.size(); ++i)
-    ASSERT_EQ(sharded.local_rotations[i].coeffs(), whole.motion.local_rotations[i].coeffs()) << i;
-  EXPECT_EQ(sharded.root_translations, whole.motion.root_translations);
-  EXPECT_EQ(sharded.joint_translations, whole.motion.joint_translations);
+  // Moving root: the 8-frame lane path (ranges that start and end inside a lane block);
+  // static root (a translated Hips): the per-frame path.
+  for (const bool static_root : {false, true}) {
+    SCOPED_TRACE(static_root ? "static root" : "moving root");
+    const Skeleton ref = make_humanoid(static_root);
+    ScaleSpec spec;
+    spec.entries = {{"arms", 1.3}};
+    const Skeleton target = *scale_skeleton(ref, nullptr, spec);
+    const Motion clip = make_humanoid_motion(ref, 12, 37);
+    const test::RetargetRun whole = run_retarget(ref, clip, target);
+    Motion sharded = make_target_motion(whole.plan, clip);
+    for (const FrameRange r : {FrameRange{20, 17}, FrameRange{0, 5}, FrameRange{5, 3}, FrameRange{8, 12}})
+      ASSERT_TRUE(transfer(whole.plan, clip, whole.reference_poses, whole.ground, r, sharded).ok());
+    ASSERT_EQ(sharded.local_rotations.size(), whole.motion.local_rotations.size());
+    for (size_t i = 0; i < sharded.local_rotations.size(); ++i) {
+      ASSERT_EQ(sharded.local_rotations[i].coeffs(), whole.motion.local_rotations[i].coeffs()) << i;
+      ASSERT_GE(sharded.local_rotations[i].w(), 0.0) << i;
+      ASSERT_NEAR(sharded.local_rotations[i].squaredNorm(), 1.0, 1e-15) << i;
+    }
+    EXPECT_EQ(sharded.root_translations, whole.motion.root_translations);
+    EXPECT_EQ(sharded.joint_translations, whole.motion.joint_translations);
+  }
 }
 
 TEST(Transfer, RejectsMismatchedSizes) {

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <numbers>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "engine/retarget/transfer.h"
 #include "engine/skeleton/measure.h"
 
@@ -37,33 +40,53 @@ RetargetMetrics measure_retarget(const RetargetPlan& plan, const Poses& referenc
   std::vector<JointIndex> ancestor(static_cast<size_t>(num_tgt));
   for (JointIndex k = 0; k < num_tgt; ++k) ancestor[static_cast<size_t>(k)] = plan.mapping.mapped_ancestor(tgt, k);
 
+  // Frames in fixed blocks measured in parallel; the per-block sums are added in block
+  // order, so the mean is the same bits at any thread count.
+  struct BlockSums {
+    double sum_dir = 0.0, max_bone = 0.0, max_dir = 0.0;
+    long long num_dir = 0;
+  };
+  constexpr long long kBlock = 4096;
+  const long long num_blocks = (num_frames + kBlock - 1) / kBlock;
+  std::vector<BlockSums> blocks(static_cast<size_t>(num_blocks));
+  out.max_direction_error_deg_per_frame.assign(static_cast<size_t>(num_frames), 0.0);
+  tbb::parallel_for(tbb::blocked_range<long long>(0, num_blocks, 1), [&](const tbb::blocked_range<long long>& br) {
+    for (long long b = br.begin(); b != br.end(); ++b) {
+      BlockSums& acc = blocks[static_cast<size_t>(b)];
+      for (long long f = b * kBlock; f < std::min(num_frames, (b + 1) * kBlock); ++f) {
+        double frame_max = 0.0;
+        for (JointIndex k = 1; k < num_tgt; ++k) {
+          const auto ku = static_cast<size_t>(k);
+          if (!translated[ku]) {
+            const double rest = tgt.offset(k).norm();
+            if (rest > tiny) {
+              const double len = (target_poses.position(f, k) - target_poses.position(f, tgt.parent(k))).norm();
+              acc.max_bone = std::max(acc.max_bone, std::abs(len - rest) / rest);
+            }
+          }
+          const JointIndex a = ancestor[ku];
+          if (ref_of[ku] == kNoParent || a == kNoParent || translated[ku]) continue;
+          const Vec3 t_bone = target_poses.position(f, k) - target_poses.position(f, a);
+          const Vec3 r_bone = w_matrix * (reference_poses.position(f, ref_of[ku]) -
+                                          reference_poses.position(f, ref_of[static_cast<size_t>(a)]));
+          if (t_bone.norm() <= tiny || r_bone.norm() <= tiny) continue;
+          const double deg = std::atan2(t_bone.cross(r_bone).norm(), t_bone.dot(r_bone)) * 180.0 / std::numbers::pi;
+          acc.sum_dir += deg;
+          ++acc.num_dir;
+          frame_max = std::max(frame_max, deg);
+        }
+        out.max_direction_error_deg_per_frame[static_cast<size_t>(f)] = frame_max;
+        acc.max_dir = std::max(acc.max_dir, frame_max);
+      }
+    }
+  });
   double sum_dir = 0.0;
   long long num_dir = 0;
-  out.max_direction_error_deg_per_frame.assign(static_cast<size_t>(num_frames), 0.0);
-  for (long long f = 0; f < num_frames; ++f) {
-    double frame_max = 0.0;
-    for (JointIndex k = 1; k < num_tgt; ++k) {
-      const auto ku = static_cast<size_t>(k);
-      if (!translated[ku]) {
-        const double rest = tgt.offset(k).norm();
-        if (rest > tiny) {
-          const double len = (target_poses.position(f, k) - target_poses.position(f, tgt.parent(k))).norm();
-          out.max_bone_length_error = std::max(out.max_bone_length_error, std::abs(len - rest) / rest);
-        }
-      }
-      const JointIndex a = ancestor[ku];
-      if (ref_of[ku] == kNoParent || a == kNoParent || translated[ku]) continue;
-      const Vec3 t_bone = target_poses.position(f, k) - target_poses.position(f, a);
-      const Vec3 r_bone = w_matrix * (reference_poses.position(f, ref_of[ku]) -
-                               reference_poses.position(f, ref_of[static_cast<size_t>(a)]));
-      if (t_bone.norm() <= tiny || r_bone.norm() <= tiny) continue;
-      const double deg = std::atan2(t_bone.cross(r_bone).norm(), t_bone.dot(r_bone)) * 180.0 / std::numbers::pi;
-      sum_dir += deg;
-      ++num_dir;
-      frame_max = std::max(frame_max, deg);
-    }
-    out.max_direction_error_deg_per_frame[static_cast<size_t>(f)] = frame_max;
-    out.max_direction_error_deg = std::max(out.max_direction_error_deg, frame_max);
+  for (const BlockSums& b : blocks) {
+    sum_dir += b.sum_dir;
+    num_dir += b.num_dir;
+    out.max_bone_length_error = std::max(out.max_bone_length_error, b.max_bone);
+    out.max_direction_error_deg = std::max(out.max_direction_error_deg, b.max_dir);
   }
   if (num_dir > 0) out.mean_direction_error_deg = sum_dir / static_cast<double>(num_dir);
 

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <system_error>
@@ -44,6 +45,43 @@ Result<std::string> read_file(const std::string& path, size_t max_bytes) {
   const bool failed = std::ferror(f) != 0;
   std::fclose(f);
   if (failed) return io_error(path, "read failed");
+  return data;
+}
+
+Result<LargeVector<char>> read_file_bytes(const std::string& path, size_t max_bytes) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return io_error(path, "is a directory, expected a file");
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return io_error(path, std::string("cannot open: ") + std::strerror(errno));
+  long size = -1;
+  if (std::fseek(f, 0, SEEK_END) == 0) size = std::ftell(f);
+  std::fseek(f, 0, SEEK_SET);
+  if (size > 0 && static_cast<size_t>(size) > max_bytes) {
+    std::fclose(f);
+    return io_error(path, "file is " + std::to_string(size) + " bytes, larger than the limit of " +
+                              std::to_string(max_bytes));
+  }
+  // The size is a hint (pipes and special files report none or change while read): read
+  // until EOF, growing past it if needed, never beyond max_bytes.
+  LargeVector<char> data(size > 0 ? static_cast<size_t>(size) : size_t{1} << 16);
+  size_t used = 0;
+  for (;;) {
+    if (used == data.size()) {
+      if (data.size() >= max_bytes) {
+        if (std::fgetc(f) == EOF) break;
+        std::fclose(f);
+        return io_error(path, "file is larger than the limit of " + std::to_string(max_bytes) + " bytes");
+      }
+      data.resize(std::min(max_bytes, 2 * data.size()));
+    }
+    const size_t got = std::fread(data.data() + used, 1, data.size() - used, f);
+    used += got;
+    if (got == 0) break;
+  }
+  const bool failed = std::ferror(f) != 0;
+  std::fclose(f);
+  if (failed) return io_error(path, "read failed");
+  data.resize(used);
   return data;
 }
 

@@ -71,8 +71,8 @@ H5Handle file_access_plist() {
 }
 
 // Sized once and written by index (a push_back loop does not vectorise).
-std::vector<float> to_floats(std::span<const Vec3> values) {
-  std::vector<float> out(values.size() * 3);
+LargeVector<float> to_floats(std::span<const Vec3> values) {
+  LargeVector<float> out(values.size() * 3);
   for (size_t i = 0; i < values.size(); ++i) {
     for (int k = 0; k < 3; ++k) out[3 * i + static_cast<size_t>(k)] = static_cast<float>(values[i][k]);
   }
@@ -372,13 +372,13 @@ Status ArchiveWriter::write_clip_contents(hid_t g, const ClipRecord& clip, const
   MOTIONMILL_RETURN_IF_ERROR(h5::write_attr_string(g, "quaternion_layout", schema::kQuaternionLayout, where));
   MOTIONMILL_RETURN_IF_ERROR(h5::write_attr_string(g, "config_hash", config_hash, where));
 
-  const std::vector<float> root = to_floats(motion.root_translations);
+  const LargeVector<float> root = to_floats(motion.root_translations);
   const hsize_t root_dims[2] = {frames, 3};
   MOTIONMILL_RETURN_IF_ERROR(
       h5::write_f32(g, "root_translation", root_dims, root.data(), level, where.child("root_translation")));
 
   // Eigen keeps (x, y, z, w) in memory; the archive layout is w, x, y, z.
-  std::vector<float> rotations(motion.local_rotations.size() * 4);
+  LargeVector<float> rotations(motion.local_rotations.size() * 4);
   for (size_t i = 0; i < motion.local_rotations.size(); ++i) {
     const Quat& q = motion.local_rotations[i];
     rotations[4 * i] = static_cast<float>(q.w());
@@ -392,7 +392,7 @@ Status ArchiveWriter::write_clip_contents(hid_t g, const ClipRecord& clip, const
 
   const hsize_t vec_dims[3] = {frames, num_joints, 3};
   if (motion.has_joint_translations()) {
-    const std::vector<float> translations = to_floats(motion.joint_translations);
+    const LargeVector<float> translations = to_floats(motion.joint_translations);
     MOTIONMILL_RETURN_IF_ERROR(
         h5::write_f32(g, "translations", vec_dims, translations.data(), level, where.child("translations")));
     std::vector<std::uint8_t> animated = motion.translation_animated;
@@ -408,7 +408,7 @@ Status ArchiveWriter::write_clip_contents(hid_t g, const ClipRecord& clip, const
         h5::write_u8(g, "translation_animated", animated, where.child("translation_animated")));
   }
   if (!clip.positions.empty()) {
-    const std::vector<float> positions = to_floats(clip.positions);
+    const LargeVector<float> positions = to_floats(clip.positions);
     MOTIONMILL_RETURN_IF_ERROR(
         h5::write_f32(g, "positions", vec_dims, positions.data(), level, where.child("positions")));
   }

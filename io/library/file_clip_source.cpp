@@ -59,7 +59,8 @@ void FileClipSource::filter(const std::function<bool(size_t)>& keep) {
 }
 
 Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
-  MOTIONMILL_ASSIGN_OR_RETURN(std::string bytes, read_file(task.source));
+  MOTIONMILL_ASSIGN_OR_RETURN(const LargeVector<char> file, read_file_bytes(task.source));
+  const std::string_view bytes(file.data(), file.size());
   LoadedClip clip;
   clip.task = task;
   clip.source_sha256 = sha256_hex(bytes);

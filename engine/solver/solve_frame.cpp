@@ -101,7 +101,54 @@ void fill_rows(const Skeleton& s, std::span<const FrameTerm> terms, std::span<co
   }
 }
 
+// Adds Hess(u . x_joint) on the columns `col_of_joint` (-1 = not a variable); see
+// point_hessian in the header for the blocks. `chain` and `chain_c` are scratch of J entries.
+template <class HessianRef>
+void add_point_hessian(const Skeleton& s, JointIndex joint, const Vec3& u, const Mat3* rotm,
+                       std::span<const Vec3> pos, const int* col_of_joint, int* chain, Mat3* chain_c,
+                       HessianRef& h) {
+  const Vec3& x = pos[static_cast<size_t>(joint)];
+  const Mat3 su = skew(u);
+  int n = 0;
+  for (JointIndex k = s.parent(joint); k != kNoParent; k = s.parent(k)) {
+    if (col_of_joint[k] < 0) continue;
+    chain[n] = k;
+    chain_c[n] = su * skew(x - pos[static_cast<size_t>(k)]) * rotm[k];
+    ++n;
+  }
+  // chain runs from the joint's parent upwards: chain[b] is a strict ancestor of chain[a] for b > a.
+  for (int a = 0; a < n; ++a) {
+    const int ck = col_of_joint[chain[a]];
+    const Mat3 own = rotm[chain[a]].transpose() * chain_c[a];
+    h.template block<3, 3>(ck, ck) += 0.5 * (own + own.transpose());
+    for (int b = a + 1; b < n; ++b) {
+      const int cm = col_of_joint[chain[b]];
+      const Mat3 cross = rotm[chain[b]].transpose() * chain_c[a];
+      h.template block<3, 3>(cm, ck) += cross;
+      h.template block<3, 3>(ck, cm) += cross.transpose();
+    }
+  }
+}
+
 }  // namespace
+
+void point_hessian(const Skeleton& skeleton, JointIndex joint, const Vec3& u,
+                   std::span<const Quat> global_rotations, std::span<const Vec3> positions,
+                   Eigen::Ref<Eigen::MatrixXd> out_hessian) {
+  const auto nj = static_cast<size_t>(skeleton.num_joints());
+  std::vector<int> cols(nj);
+  std::vector<Mat3> rotm(nj);
+  for (size_t k = 0; k < nj; ++k) {
+    cols[k] = 3 * static_cast<int>(k);
+    rotm[k] = global_rotations[k].toRotationMatrix();
+  }
+  std::vector<int> chain(nj);
+  std::vector<Mat3> chain_c(nj);
+  const auto n = static_cast<Eigen::Index>(3 * nj + 3);
+  auto h = out_hessian.topLeftCorner(n, n);
+  h.setZero();
+  add_point_hessian(skeleton, joint, u, rotm.data(), positions, cols.data(), chain.data(), chain_c.data(), h);
+}
 
 void constraint_jacobian(const Skeleton& skeleton, std::span<const FrameTerm> terms,
                          std::span<const Quat> global_rotations, std::span<const Vec3> positions,

@@ -88,6 +88,22 @@ void constraint_jacobian(const Skeleton& skeleton, std::span<const FrameTerm> te
                          std::span<const Quat> global_rotations, std::span<const Vec3> positions,
                          Eigen::Ref<Eigen::VectorXd> out_residuals, Eigen::Ref<Eigen::MatrixXd> out_jacobian);
 
+// Hessian of u . x_joint (x_joint the world position of `joint` at a posed frame) with
+// respect to the variables of constraint_jacobian: L_k <- L_k * exp(delta_k) for every
+// joint k (rows/columns 3k .. 3k+2) and the root translation (last 3, always zero).
+// With omega_{k,i} = G_k e_i and d_k = x - x_k:
+//   m a strict ancestor of k:  d2x / d delta_{m,j} d delta_{k,i} = omega_{m,j} x (omega_{k,i} x d_k)
+//   m == k:  the symmetric part 0.5 (omega_{k,j} x (omega_{k,i} x d_k) + (i <-> j))
+// so block (m, k) is G_m^T [u]_x [d_k]_x G_k (symmetrised for m == k); joints that are not
+// strict ancestors of `joint` have zero rows. This is the second-order term that the
+// Gauss-Newton step drops (a point term's curvature is point_hessian with
+// u = lambda weight (x - target); an active above row's with u = -lambda weight v n).
+// Symmetric. Size: out_hessian >= (3J + 3) x (3J + 3); its top-left corner is overwritten.
+// Sizes of the spans: J. For checks and for a Newton variant of the solver (issue 7).
+void point_hessian(const Skeleton& skeleton, JointIndex joint, const Vec3& u,
+                   std::span<const Quat> global_rotations, std::span<const Vec3> positions,
+                   Eigen::Ref<Eigen::MatrixXd> out_hessian);
+
 // The objective E of a frame (prior relative to `initial_rotations`, lambda and weights
 // from `options`/terms, no multiplier shift, no root translation prior unless
 // solve_root_translation). For tests comparing methods.

@@ -82,6 +82,103 @@ TEST(SolveFrame, JacobianMatchesCentralDifferencesOnRandomSkeletons) {
   }
 }
 
+// Jacobian of `terms` at a perturbed pose (column `column` moved by h), for the Hessian check.
+Eigen::MatrixXd jacobian_at(const Skeleton& s, std::span<const FrameTerm> terms, std::vector<Quat> rot, Vec3 root,
+                            int column, double h) {
+  const int nj = s.num_joints();
+  Vec3 d = Vec3::Zero();
+  d[column % 3] = h;
+  if (column < 3 * nj) {
+    rot[static_cast<size_t>(column / 3)] = rot[static_cast<size_t>(column / 3)] * so3_exp(d);
+  } else {
+    root += d;
+  }
+  std::vector<Quat> g(static_cast<size_t>(nj));
+  std::vector<Vec3> p(static_cast<size_t>(nj));
+  forward_kinematics_frame(s, rot, root, {}, g, p);
+  const int rows = count_rows(terms);
+  Eigen::VectorXd e(rows);
+  Eigen::MatrixXd jac(rows, 3 * nj + 3);
+  constraint_jacobian(s, terms, g, p, e, jac);
+  return jac;
+}
+
+// Issue 7: the second derivatives of a world point (G_m^T [u]_x [d_k]_x G_k blocks) against
+// central differences of the analytic Jacobian, and against second differences of u . x
+// itself, on random trees (several branches, so non-ancestor pairs must come out zero).
+TEST(SolveFrame, PointHessianMatchesFiniteDifferencesOnRandomSkeletons) {
+  for (std::uint64_t seed : {5u, 23u, 71u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const Skeleton s = test::make_random_skeleton(seed, 12);
+    const Motion m = test::make_random_motion(s, seed + 7, 1);
+    const int nj = s.num_joints();
+    const int nv = 3 * nj + 3;
+    std::vector<Quat> rot(m.local_rotations.begin(), m.local_rotations.end());
+    const Vec3 root = m.root_translations[0];
+    std::vector<Quat> g(static_cast<size_t>(nj));
+    std::vector<Vec3> pos(static_cast<size_t>(nj));
+    forward_kinematics_frame(s, rot, root, {}, g, pos);
+    std::mt19937_64 rng(seed);
+    const Vec3 u = test::random_vec(rng, 2.0);
+    for (JointIndex joint : {nj - 1, nj / 2}) {
+      SCOPED_TRACE("joint " + std::to_string(joint));
+      Eigen::MatrixXd hess(nv, nv);
+      point_hessian(s, joint, u, g, pos, hess);
+      EXPECT_LE((hess - hess.transpose()).norm(), 1e-12 * std::max(1.0, hess.norm()));
+      EXPECT_GT(hess.norm(), 1e-3);  // the check below must not pass on a zero matrix
+      const FrameTerm term = point_term(joint, Vec3::Zero());
+      const std::span<const FrameTerm> one(&term, 1);
+      const double h = 1e-5;
+      // Column c of d/d delta_c (u^T J). Within one joint's block this is not symmetric
+      // (exp(a) exp(b) != exp(a + b) to second order): the Hessian of u . x(L exp(delta))
+      // is its symmetric part. Across joints it is symmetric already.
+      Eigen::MatrixXd fd(nv, nv);
+      for (int c = 0; c < nv; ++c)
+        fd.col(c) = (jacobian_at(s, one, rot, root, c, h) - jacobian_at(s, one, rot, root, c, -h)).transpose() * u /
+                    (2 * h);
+      const Eigen::MatrixXd fd_sym = 0.5 * (fd + fd.transpose());
+      double worst = 0;
+      for (int c = 0; c < nv; ++c)
+        worst = std::max(worst, (fd_sym.col(c) - hess.col(c)).norm() / std::max(1.0, hess.col(c).norm()));
+      EXPECT_LE(worst, 1e-6);
+      // Joints that are not strict ancestors of `joint`, and the root translation, have
+      // zero rows.
+      std::vector<bool> ancestor(static_cast<size_t>(nj), false);
+      for (JointIndex k = s.parent(joint); k != kNoParent; k = s.parent(k)) ancestor[static_cast<size_t>(k)] = true;
+      for (int k = 0; k < nj; ++k)
+        if (!ancestor[static_cast<size_t>(k)]) {
+          EXPECT_EQ(hess.middleRows(3 * k, 3).norm(), 0.0) << "joint " << k;
+        }
+      EXPECT_EQ(hess.bottomRows(3).norm(), 0.0);
+      // Entries straight from second differences of u . x(L exp(delta)) (no Jacobian
+      // involved): every pair of columns of the joint's parent and grandparent.
+      auto value_at = [&](int c1, double h1, int c2, double h2) {
+        std::vector<Vec3> delta(static_cast<size_t>(nj), Vec3::Zero());
+        delta[static_cast<size_t>(c1 / 3)][c1 % 3] += h1;
+        delta[static_cast<size_t>(c2 / 3)][c2 % 3] += h2;
+        std::vector<Quat> r = rot;
+        for (size_t k = 0; k < r.size(); ++k) r[k] = r[k] * so3_exp(delta[k]);
+        return u.dot(positions_of(s, r, root)[static_cast<size_t>(joint)]);
+      };
+      const double h2 = 1e-4;
+      std::vector<int> cols;
+      JointIndex k = s.parent(joint);
+      for (int n = 0; n < 2 && k != kNoParent; ++n, k = s.parent(k))
+        for (int i = 0; i < 3; ++i) cols.push_back(3 * k + i);
+      ASSERT_FALSE(cols.empty());
+      for (int c1 : cols) {
+        for (int c2 : cols) {
+          const double second = (value_at(c1, h2, c2, h2) - value_at(c1, h2, c2, -h2) -
+                                 value_at(c1, -h2, c2, h2) + value_at(c1, -h2, c2, -h2)) /
+                                (4 * h2 * h2);
+          EXPECT_NEAR(second, hess(c1, c2), 1e-5 * std::max(1.0, std::abs(hess(c1, c2))))
+              << "columns " << c1 << ", " << c2;
+        }
+      }
+    }
+  }
+}
+
 struct ArmFrame {
   Skeleton arm = make_chain({1.0, 1.0});
   std::vector<Quat> rot = {Quat::Identity(), so3_exp(Vec3(0, 0, 0.3)), Quat::Identity()};

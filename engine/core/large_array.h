@@ -14,6 +14,7 @@
 
 #include <cstddef>
 #include <new>
+#include <utility>
 #include <vector>
 
 namespace motionmill {
@@ -39,6 +40,18 @@ struct LargeArrayAllocator {
     return static_cast<T*>(detail::allocate_large(n * sizeof(T), alignof(T)));
   }
   void deallocate(T* p, std::size_t n) noexcept { detail::deallocate_large(p, n * sizeof(T), alignof(T)); }
+
+  // resize(n) and LargeVector<T>(n) default-initialise, like new T[n]: numbers are not
+  // zeroed first (every user overwrites them; a fresh mapping is zero anyway, and zeroing
+  // it would only fault its pages in early). Eigen types do not zero in either case.
+  template <class U>
+  void construct(U* p) noexcept(noexcept(::new(static_cast<void*>(p)) U)) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
 
   template <class U>
   bool operator==(const LargeArrayAllocator<U>&) const noexcept {

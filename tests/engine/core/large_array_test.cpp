@@ -1,0 +1,55 @@
+// LargeVector: big buffers come from their own mapping, small ones from operator new; both
+// behave as std::vector (contents survive growth and shrinking, alignment of the element
+// type, copies and moves), whichever side of the 2 MiB threshold a resize crosses.
+
+#include "engine/core/large_array.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <numeric>
+
+#include "engine/core/types.h"
+
+namespace motionmill {
+namespace {
+
+TEST(LargeVector, KeepsContentsAcrossTheMappingThreshold) {
+  LargeVector<std::int64_t> v(1000);
+  std::iota(v.begin(), v.end(), 0);
+  // 1000 -> 1M elements (8 MB: own mapping) -> back below the threshold.
+  v.resize(1 << 20);
+  for (size_t i = 0; i < 1000; ++i) ASSERT_EQ(v[i], static_cast<std::int64_t>(i));
+  std::iota(v.begin(), v.end(), 0);
+  LargeVector<std::int64_t> copy = v;
+  v.resize(10);
+  v.shrink_to_fit();
+  for (size_t i = 0; i < 10; ++i) ASSERT_EQ(v[i], static_cast<std::int64_t>(i));
+  ASSERT_EQ(copy.size(), size_t{1} << 20);
+  EXPECT_EQ(copy.back(), (1 << 20) - 1);
+  const LargeVector<std::int64_t> moved = std::move(copy);
+  EXPECT_EQ(moved[12345], 12345);
+}
+
+TEST(LargeVector, AlignsEigenTypesOnBothPaths) {
+  for (const size_t n : {size_t{3}, size_t{1} << 18}) {  // 96 B and 8 MB of quaternions
+    LargeVector<Quat> q(n, Quat::Identity());
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(q.data()) % alignof(Quat), 0u) << n;
+    EXPECT_EQ(q[n - 1].w(), 1.0);
+    LargeVector<Vec3> x(n, Vec3(1, 2, 3));
+    EXPECT_EQ(x[n / 2], Vec3(1, 2, 3));
+  }
+}
+
+TEST(LargeVector, ExplicitValuesAreKeptAndEqualityIsByValue) {
+  LargeVector<float> a(5, 2.5f), b(5, 2.5f);
+  EXPECT_EQ(a, b);
+  b[4] = 0.0f;
+  EXPECT_NE(a, b);
+  a.assign(size_t{1} << 20, 1.0f);  // 4 MB: own mapping, every element set
+  EXPECT_EQ(a.front(), 1.0f);
+  EXPECT_EQ(a.back(), 1.0f);
+}
+
+}  // namespace
+}  // namespace motionmill

@@ -12,7 +12,7 @@ option(MOTIONMILL_WERROR "Treat warnings as errors" OFF)
 # a third of a library run's time (page faults) and cut its peak RSS 7x (issue 7).
 # Sanitizer builds keep their own allocator.
 option(MOTIONMILL_TBBMALLOC "Link the CLI with oneTBB's malloc replacement" ON)
-if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize" OR MOTIONMILL_BUILD_FUZZ)
   set(MOTIONMILL_TBBMALLOC OFF CACHE BOOL "" FORCE)
 endif()
 

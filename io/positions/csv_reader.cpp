@@ -145,8 +145,8 @@ Result<PositionsData> parse_csv(std::string_view text, const std::string& path) 
 }
 
 Result<PositionsData> read_csv(const std::string& path) {
-  MOTIONMILL_ASSIGN_OR_RETURN(std::string text, read_file(path));
-  return parse_csv(text, path);
+  MOTIONMILL_ASSIGN_OR_RETURN(const LargeVector<char> text, read_file_bytes(path));
+  return parse_csv(std::string_view(text.data(), text.size()), path);
 }
 
 }  // namespace motionmill::io

@@ -214,8 +214,8 @@ Result<PositionsData> parse_npy(std::string_view bytes, const std::string& path)
 }
 
 Result<PositionsData> read_npy(const std::string& path) {
-  MOTIONMILL_ASSIGN_OR_RETURN(std::string bytes, read_file(path));
-  return parse_npy(bytes, path);
+  MOTIONMILL_ASSIGN_OR_RETURN(const LargeVector<char> bytes, read_file_bytes(path));
+  return parse_npy(std::string_view(bytes.data(), bytes.size()), path);
 }
 
 }  // namespace motionmill::io

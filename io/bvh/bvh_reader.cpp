@@ -985,8 +985,8 @@ Result<BvhData> parse_bvh(std::string_view text, const std::string& path_for_mes
 }
 
 Result<BvhData> read_bvh(const std::string& path, const BvhReadOptions& options) {
-  MOTIONMILL_ASSIGN_OR_RETURN(const std::string text, read_file(path));
-  return parse_bvh(text, path, options);
+  MOTIONMILL_ASSIGN_OR_RETURN(const LargeVector<char> text, read_file_bytes(path));
+  return parse_bvh(std::string_view(text.data(), text.size()), path, options);
 }
 
 }  // namespace motionmill::io

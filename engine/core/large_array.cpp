@@ -3,6 +3,9 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <mutex>
+#include <unordered_map>
+#include <vector>
 
 namespace motionmill::detail {
 
@@ -28,12 +31,58 @@ std::align_val_t new_alignment(std::size_t alignment) {
 
 }  // namespace
 
+namespace {
+
+constexpr std::size_t kHugePage = std::size_t{2} << 20;
+// Freed mappings kept for reuse: a library run allocates the same few [F x J] arrays per
+// clip, and a fresh mapping costs its page faults and the kernel's zeroing again.
+constexpr std::size_t kCacheBytes = std::size_t{256} << 20;
+constexpr std::size_t kCacheEntries = 16;
+
+struct Mapping {
+  void* p;
+  std::size_t bytes;  // whole huge pages
+};
+
+struct MappingCache {
+  std::mutex mutex;
+  std::vector<Mapping> free;                    // unused, kept mapped
+  std::unordered_map<void*, std::size_t> live;  // handed out: their true size
+  std::size_t free_bytes = 0;
+};
+
+MappingCache& cache() {
+  static MappingCache* c = new MappingCache();  // never destroyed: vectors may outlive statics
+  return *c;
+}
+
+}  // namespace
+
 void* allocate_large(std::size_t bytes, std::size_t alignment) {
   if (!own_mapping(bytes)) return ::operator new(bytes, new_alignment(alignment));
-  void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  const std::size_t size = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  MappingCache& c = cache();
+  {
+    std::lock_guard<std::mutex> lock(c.mutex);
+    // Best fit among the kept mappings, at most twice the size asked for.
+    auto best = c.free.end();
+    for (auto it = c.free.begin(); it != c.free.end(); ++it) {
+      if (it->bytes >= size && it->bytes <= 2 * size && (best == c.free.end() || it->bytes < best->bytes)) best = it;
+    }
+    if (best != c.free.end()) {
+      const Mapping m = *best;
+      c.free.erase(best);
+      c.free_bytes -= m.bytes;
+      c.live.emplace(m.p, m.bytes);
+      return m.p;
+    }
+  }
+  void* p = mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (p == MAP_FAILED) throw std::bad_alloc();
   // Advice only: without transparent huge pages the mapping keeps 4 KiB pages.
-  (void)madvise(p, bytes, MADV_HUGEPAGE);
+  (void)madvise(p, size, MADV_HUGEPAGE);
+  std::lock_guard<std::mutex> lock(c.mutex);
+  c.live.emplace(p, size);
   return p;
 }
 
@@ -43,7 +92,21 @@ void deallocate_large(void* p, std::size_t bytes, std::size_t alignment) noexcep
     ::operator delete(p, new_alignment(alignment));
     return;
   }
-  munmap(p, bytes);
+  MappingCache& c = cache();
+  std::size_t size = 0;
+  {
+    std::lock_guard<std::mutex> lock(c.mutex);
+    const auto it = c.live.find(p);
+    if (it == c.live.end()) return;  // not ours: cannot happen through LargeArrayAllocator
+    size = it->second;
+    c.live.erase(it);
+    if (c.free.size() < kCacheEntries && c.free_bytes + size <= kCacheBytes) {
+      c.free.push_back({p, size});
+      c.free_bytes += size;
+      return;
+    }
+  }
+  munmap(p, size);
 }
 
 }  // namespace motionmill::detail

@@ -7,8 +7,9 @@
 // ~35 us (measured: 64 MiB first-touched in 0.57 s), which made page faults the largest
 // stage of a long clip and serialised two threads on the kernel's memory lock. With
 // transparent huge pages in the default "madvise" mode, one fault maps 2 MiB (the same
-// 64 MiB in 7 ms). Small buffers use operator new as usual (the malloc in use recycles
-// them). Where the kernel has no huge page to give, the mapping falls back to 4 KiB pages:
+// 64 MiB in 7 ms). Freed mappings are kept for reuse (up to 16 of them, 256 MiB in all),
+// so a library run does not fault and zero its per-clip arrays again for every clip.
+// Small buffers use operator new as usual (the malloc in use recycles them). Where the kernel has no huge page to give, the mapping falls back to 4 KiB pages:
 // same behaviour as a plain vector, never an error. Sanitizer builds use operator new for
 // every size, so ASan still checks these arrays.
 

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <algorithm>
 #include <numeric>
 
 #include "engine/core/types.h"
@@ -49,6 +50,30 @@ TEST(LargeVector, ExplicitValuesAreKeptAndEqualityIsByValue) {
   a.assign(size_t{1} << 20, 1.0f);  // 4 MB: own mapping, every element set
   EXPECT_EQ(a.front(), 1.0f);
   EXPECT_EQ(a.back(), 1.0f);
+}
+
+TEST(LargeVector, FreedMappingsAreReused) {
+  // 40 MiB: a size no other test here uses, so the kept mapping is the only candidate.
+  constexpr size_t kDoubles = size_t{5} << 20;
+  const void* first = nullptr;
+  {
+    LargeVector<double> a(kDoubles);
+    first = a.data();
+  }
+  {
+    LargeVector<double> b(kDoubles);  // the same size again: the kept mapping
+    EXPECT_EQ(b.data(), first);
+  }
+  {
+    LargeVector<double> c(kDoubles * 3 / 4);  // 30 MiB fits the kept 40 MiB mapping
+    EXPECT_EQ(c.data(), first);
+    std::fill(c.begin(), c.end(), 7.0);  // the whole (larger) mapping is writable
+    EXPECT_EQ(c.back(), 7.0);
+  }
+  LargeVector<double> d(kDoubles);  // and it comes back whole after that
+  EXPECT_EQ(d.data(), first);
+  std::fill(d.begin(), d.end(), 1.0);
+  EXPECT_EQ(d.back(), 1.0);
 }
 
 }  // namespace

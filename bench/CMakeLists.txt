@@ -7,7 +7,8 @@ foreach(src ${bench_sources})
   target_include_directories(${name} PRIVATE ${MOTIONMILL_SOURCE_ROOT})
   target_compile_definitions(${name} PRIVATE MOTIONMILL_SOURCE_DIR="${MOTIONMILL_SOURCE_ROOT}")
 endforeach()
-# The parse-only limit of the end-to-end bench runs with the CLI's allocator.
+# The parse benches run with the CLI's allocator (the e2e parse-only limit included).
 if(MOTIONMILL_TBBMALLOC)
   target_link_libraries(bench_e2e_parse_only PRIVATE TBB::tbbmalloc_proxy)
+  target_link_libraries(bench_bvh_parse PRIVATE TBB::tbbmalloc_proxy)
 endif()

@@ -58,6 +58,8 @@ MappingCache& cache() {
 
 }  // namespace
 
+bool large_arrays_use_own_mappings() noexcept { return kOwnMappings; }
+
 void* allocate_large(std::size_t bytes, std::size_t alignment) {
   if (!own_mapping(bytes)) return ::operator new(bytes, new_alignment(alignment));
   const std::size_t size = (bytes + kHugePage - 1) / kHugePage * kHugePage;

@@ -27,6 +27,8 @@ inline constexpr std::size_t kLargeArrayBytes = std::size_t{2} << 20;
 void* allocate_large(std::size_t bytes, std::size_t alignment);
 // `bytes` and `alignment`: the values given to allocate_large.
 void deallocate_large(void* p, std::size_t bytes, std::size_t alignment) noexcept;
+// False in sanitizer builds, where every buffer comes from operator new.
+bool large_arrays_use_own_mappings() noexcept;
 }  // namespace detail
 
 template <class T>

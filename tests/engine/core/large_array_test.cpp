@@ -53,6 +53,7 @@ TEST(LargeVector, ExplicitValuesAreKeptAndEqualityIsByValue) {
 }
 
 TEST(LargeVector, FreedMappingsAreReused) {
+  if (!detail::large_arrays_use_own_mappings()) GTEST_SKIP() << "sanitizer build: operator new for every size";
   // 40 MiB: a size no other test here uses, so the kept mapping is the only candidate.
   constexpr size_t kDoubles = size_t{5} << 20;
   const void* first = nullptr;

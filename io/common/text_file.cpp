@@ -17,37 +17,6 @@ Status io_error(const std::string& path, const std::string& what) {
 }
 }  // namespace
 
-Result<std::string> read_file(const std::string& path, size_t max_bytes) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return io_error(path, "is a directory, expected a file");
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return io_error(path, std::string("cannot open: ") + std::strerror(errno));
-  std::string data;
-  if (std::fseek(f, 0, SEEK_END) == 0) {
-    const long size = std::ftell(f);
-    if (size > 0 && static_cast<size_t>(size) > max_bytes) {
-      std::fclose(f);
-      return io_error(path, "file is " + std::to_string(size) + " bytes, larger than the limit of " +
-                                std::to_string(max_bytes));
-    }
-    if (size > 0) data.reserve(static_cast<size_t>(size));
-    std::fseek(f, 0, SEEK_SET);
-  }
-  char buf[1 << 16];
-  size_t got;
-  while ((got = std::fread(buf, 1, sizeof buf, f)) > 0) {
-    if (data.size() + got > max_bytes) {
-      std::fclose(f);
-      return io_error(path, "file is larger than the limit of " + std::to_string(max_bytes) + " bytes");
-    }
-    data.append(buf, got);
-  }
-  const bool failed = std::ferror(f) != 0;
-  std::fclose(f);
-  if (failed) return io_error(path, "read failed");
-  return data;
-}
-
 Result<LargeVector<char>> read_file_bytes(const std::string& path, size_t max_bytes) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) return io_error(path, "is a directory, expected a file");
@@ -63,7 +32,7 @@ Result<LargeVector<char>> read_file_bytes(const std::string& path, size_t max_by
   }
   // The size is a hint (pipes and special files report none or change while read): read
   // until EOF, growing past it if needed, never beyond max_bytes.
-  LargeVector<char> data(size > 0 ? static_cast<size_t>(size) : size_t{1} << 16);
+  LargeVector<char> data(std::min(max_bytes, size > 0 ? static_cast<size_t>(size) : size_t{1} << 16));
   size_t used = 0;
   for (;;) {
     if (used == data.size()) {
@@ -83,6 +52,11 @@ Result<LargeVector<char>> read_file_bytes(const std::string& path, size_t max_by
   if (failed) return io_error(path, "read failed");
   data.resize(used);
   return data;
+}
+
+Result<std::string> read_file(const std::string& path, size_t max_bytes) {
+  MOTIONMILL_ASSIGN_OR_RETURN(const LargeVector<char> bytes, read_file_bytes(path, max_bytes));
+  return std::string(bytes.data(), bytes.size());
 }
 
 Status write_file_atomic(const std::string& path, std::string_view contents) {

@@ -6,12 +6,6 @@
 
 namespace motionmill {
 
-Mat3 skew(const Vec3& v) {
-  Mat3 m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
-
 Quat so3_exp(const Vec3& w) {
   const double theta2 = w.squaredNorm();
   const double theta = std::sqrt(theta2);

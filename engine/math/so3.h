@@ -8,8 +8,12 @@
 
 namespace motionmill {
 
-// [v]_x: the matrix with skew(v) * u == v.cross(u).
-Mat3 skew(const Vec3& v);
+// [v]_x: the matrix with skew(v) * u == v.cross(u). Inline: the solver's inner loops use it.
+inline Mat3 skew(const Vec3& v) {
+  Mat3 m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
 
 // exp: rotation vector -> unit quaternion. Exact for every input; uses a Taylor series
 // near zero so that tiny steps keep full precision.

@@ -4,6 +4,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <mutex>
 #include <string>
 
@@ -37,30 +38,59 @@ Status refine_clip(const Skeleton& target, const ClipConstraints& constraints, c
   long long error_frame = -1;
   Status first_error;
   // One workspace per thread, sized once for the clip's largest frame.
-  tbb::enumerable_thread_specific<SolveWorkspace> workspaces(
-      [&] { return SolveWorkspace(target, constraints.max_rows()); });
-  tbb::parallel_for(tbb::blocked_range<long long>(range.first, range.end(), 16),
-                    [&](const tbb::blocked_range<long long>& block) {
-                      SolveWorkspace& ws = workspaces.local();
-                      for (long long f = block.begin(); f != block.end(); ++f) {
-                        SolveReport report;
-                        report.converged = true;
-                        const std::span<const FrameTerm> terms = constraints.terms(f);
-                        if (!terms.empty()) {
-                          Status st = solve_frame(target, terms, options, motion.frame_rotations(f),
-                                                  motion.root_translations[static_cast<size_t>(f)],
-                                                  motion.frame_translations(f), ws, report);
-                          if (!st.ok()) {
-                            std::lock_guard<std::mutex> lock(error_mutex);
-                            if (error_frame < 0 || f < error_frame) {
-                              error_frame = f;
-                              st.context().frame = f;
-                              first_error = std::move(st);
+  struct ChunkState {
+    SolveWorkspace ws;
+    std::vector<Quat> input, correction, start;
+  };
+  const auto nj = static_cast<size_t>(target.num_joints());
+  tbb::enumerable_thread_specific<ChunkState> states([&] {
+    return ChunkState{SolveWorkspace(target, constraints.max_rows()), std::vector<Quat>(nj),
+                      std::vector<Quat>(nj), std::vector<Quat>(nj)};
+  });
+  // Chunks of kWarmStartChunk frames aligned to absolute frame numbers, solved in order
+  // inside a chunk: each frame starts from the previous frame's correction. A chunk's
+  // result depends only on its own frames, whatever the schedule.
+  const long long first_chunk = range.first / kWarmStartChunk;
+  const long long end_chunk = (range.end() + kWarmStartChunk - 1) / kWarmStartChunk;
+  tbb::parallel_for(tbb::blocked_range<long long>(first_chunk, end_chunk, 1),
+                    [&](const tbb::blocked_range<long long>& chunks) {
+                      ChunkState& cs = states.local();
+                      for (long long c = chunks.begin(); c != chunks.end(); ++c) {
+                        const long long begin = std::max(range.first, c * kWarmStartChunk);
+                        const long long end = std::min(range.end(), (c + 1) * kWarmStartChunk);
+                        bool warm = false;  // cs.correction holds the previous frame's
+                        for (long long f = begin; f != end; ++f) {
+                          SolveReport report;
+                          report.converged = true;
+                          const std::span<const FrameTerm> terms = constraints.terms(f);
+                          const std::span<Quat> rot = motion.frame_rotations(f);
+                          bool changed = false;
+                          if (!terms.empty()) {
+                            std::copy(rot.begin(), rot.end(), cs.input.begin());
+                            if (warm) {
+                              for (size_t k = 0; k < nj; ++k) cs.start[k] = cs.input[k] * cs.correction[k];
                             }
-                            return;
+                            Status st = solve_frame(target, terms, options, rot,
+                                                    motion.root_translations[static_cast<size_t>(f)],
+                                                    motion.frame_translations(f), cs.ws, report,
+                                                    warm ? std::span<const Quat>(cs.start) : std::span<const Quat>());
+                            if (!st.ok()) {
+                              std::lock_guard<std::mutex> lock(error_mutex);
+                              if (error_frame < 0 || f < error_frame) {
+                                error_frame = f;
+                                st.context().frame = f;
+                                first_error = std::move(st);
+                              }
+                              return;
+                            }
+                            changed = report.iterations > 0;
                           }
+                          if (changed) {
+                            for (size_t k = 0; k < nj; ++k) cs.correction[k] = cs.input[k].conjugate() * rot[k];
+                          }
+                          warm = changed;
+                          if (!out_reports.empty()) out_reports[static_cast<size_t>(f)] = report;
                         }
-                        if (!out_reports.empty()) out_reports[static_cast<size_t>(f)] = report;
                       }
                     });
   return first_error;

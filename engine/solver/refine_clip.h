@@ -4,8 +4,13 @@
 // from that frame's own rotations in `target_motion` (the transfer) and writes the result
 // back in place. Frames without terms are not touched (bit for bit), nor are frames whose
 // terms are all satisfied at the transfer.
-// Parallel over frames (oneTBB); each frame depends only on its own inputs, so the result
-// is identical whatever the thread count or however the clip is split into ranges.
+// Warm starts: inside a chunk of kWarmStartChunk frames (aligned to absolute frame numbers)
+// frames are solved in order, each starting from the previous frame's correction
+// (input^-1 * result per joint) applied to its own input when that lowers its objective;
+// a chunk's first frame starts from its input. Constrained spans are smooth in time, so
+// this cuts the iterations several-fold and keeps the solution on one branch from frame to
+// frame. Parallel over chunks (oneTBB): the result is identical whatever the thread count,
+// and for any split of the clip into ranges at multiples of kWarmStartChunk.
 // Sizes: out_reports is empty or has one entry per motion frame ([F], indexed by frame);
 // entries of frames outside `range` are not written, frames without terms get a default
 // (converged, 0 iterations) report.
@@ -22,6 +27,8 @@
 #include "engine/solver/solver_options.h"
 
 namespace motionmill {
+
+inline constexpr long long kWarmStartChunk = 64;
 
 Status refine_clip(const Skeleton& target, const ClipConstraints& constraints, const SolverOptions& options,
                    FrameRange range, Motion& target_motion, std::span<SolveReport> out_reports);

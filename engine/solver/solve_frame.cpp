@@ -33,6 +33,12 @@ SolveWorkspace::SolveWorkspace(const Skeleton& skeleton, int max_rows)
   pos_.resize(j);
   col_of_joint_.resize(j);
   active_.reserve(j);
+  moving_.reserve(j);
+  moving_mark_.resize(j);
+  owner_.resize(j);
+  grouped_.reserve(static_cast<size_t>(max_rows_));
+  group_end_.reserve(static_cast<size_t>(max_rows_));
+  leader_.reserve(static_cast<size_t>(max_rows_));
   a_inv_.resize(j);
   prior_jac_.resize(j);
   const Eigen::Index n = 3 * num_joints_ + 3, m = max_rows_;
@@ -60,10 +66,12 @@ namespace {
 // Raw residual rows (point: x - target; above: g = level - n.x, NOT clipped) and, when
 // `jac` is given, their Jacobian on the columns `col_of_joint` (-1 = not a variable) and
 // `translation_col` (-1 = none). The Jacobian of an above row is that of g.
+// `lambda` >= 0 scales each term's Jacobian rows by sqrt(lambda * weight) (the solver's
+// weighted rows); < 0 leaves them unweighted.
 template <class JacobianRef>
 void fill_rows(const Skeleton& s, std::span<const FrameTerm> terms, std::span<const Quat> global,
                std::span<const Vec3> pos, const int* col_of_joint, int translation_col, double* e_raw,
-               JacobianRef* jac) {
+               JacobianRef* jac, double lambda = -1) {
   int row = 0;
   for (const FrameTerm& t : terms) {
     const Vec3& x = pos[static_cast<size_t>(t.joint)];
@@ -76,13 +84,18 @@ void fill_rows(const Skeleton& s, std::span<const FrameTerm> terms, std::span<co
     } else {
       e_raw[row] = t.level - t.normal.dot(x);
     }
-    if (jac != nullptr) {
-      const int rows = point ? 3 : 1;
-      jac->middleRows(row, rows).setZero();
+    if (jac != nullptr) {  // only the structural non-zeros: the caller zeroes the rest once
+      const double sw = lambda >= 0 ? std::sqrt(lambda * t.weight) : 1.0;
       for (JointIndex k = s.parent(t.joint); k != kNoParent; k = s.parent(k)) {
         const int col = col_of_joint[k];
         if (col < 0) continue;
-        const Mat3 block = -skew(x - pos[static_cast<size_t>(k)]) * global[static_cast<size_t>(k)].toRotationMatrix();
+        // -[x - x_k]_x G_k, column by column: G_k e_i x (x - x_k).
+        const Mat3 rot = global[static_cast<size_t>(k)].toRotationMatrix();
+        const Vec3 d = sw * (x - pos[static_cast<size_t>(k)]);
+        Mat3 block;
+        block.col(0) = rot.col(0).cross(d);
+        block.col(1) = rot.col(1).cross(d);
+        block.col(2) = rot.col(2).cross(d);
         if (point) {
           jac->template block<3, 3>(row, col) = block;
         } else {
@@ -91,9 +104,9 @@ void fill_rows(const Skeleton& s, std::span<const FrameTerm> terms, std::span<co
       }
       if (translation_col >= 0) {
         if (point) {
-          jac->template block<3, 3>(row, translation_col).setIdentity();
+          jac->template block<3, 3>(row, translation_col) = sw * Mat3::Identity();
         } else {
-          jac->template block<1, 3>(row, translation_col) = -t.normal.transpose();
+          jac->template block<1, 3>(row, translation_col) = -sw * t.normal.transpose();
         }
       }
     }
@@ -158,6 +171,7 @@ void constraint_jacobian(const Skeleton& skeleton, std::span<const FrameTerm> te
   for (int k = 0; k < nj; ++k) cols[static_cast<size_t>(k)] = 3 * k;
   const int rows = count_rows(terms);
   auto jac = out_jacobian.topLeftCorner(rows, 3 * nj + 3);
+  jac.setZero();
   fill_rows(skeleton, terms, global_rotations, positions, cols.data(), 3 * nj, out_residuals.data(), &jac);
   int row = 0;
   for (const FrameTerm& t : terms) {
@@ -171,6 +185,11 @@ void constraint_jacobian(const Skeleton& skeleton, std::span<const FrameTerm> te
 
 // The solver proper. A struct with access to the workspace's buffers.
 struct SolveFrameAccess {
+  static void solve_group(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
+                          std::span<Quat> local_rotations, Vec3& root_translation,
+                          std::span<const Vec3> local_translations, SolveWorkspace& ws, SolveReport& out_report,
+                          std::span<const Quat> start_rotations);
+
   const Skeleton& s;
   std::span<const FrameTerm> terms;
   const SolverOptions& opt;
@@ -182,8 +201,26 @@ struct SolveFrameAccess {
   double translation_weight = 0;
   Vec3 t_init = Vec3::Zero(), t_cur = Vec3::Zero(), t_trial = Vec3::Zero();
 
-  void fk(std::span<const Quat> rot, const Vec3& t) {
+  // Full forward kinematics, once per solve: joints outside ws.moving_ keep these.
+  void fk_all(std::span<const Quat> rot, const Vec3& t) {
     forward_kinematics_frame(s, rot, t, local_t, ws.global_, ws.pos_);
+  }
+
+  // Forward kinematics of the joints the iterations read (ws.moving_: the variables and
+  // the constrained joints, parents first); every other joint is fixed during a solve.
+  void fk(std::span<const Quat> rot, const Vec3& t) {
+    const bool has_t = !local_t.empty();
+    for (JointIndex j : ws.moving_) {
+      const auto ju = static_cast<size_t>(j);
+      if (j == 0) {
+        ws.global_[0] = rot[0];
+        ws.pos_[0] = t;
+        continue;
+      }
+      const auto p = static_cast<size_t>(s.parent(j));
+      ws.pos_[ju] = ws.pos_[p] + ws.global_[p] * (has_t ? local_t[ju] : s.offset(j));
+      ws.global_[ju] = ws.global_[p] * rot[ju];
+    }
   }
 
   // Cost at the pose last passed to fk(), with rotations `rot` and root `t`, including
@@ -236,7 +273,8 @@ struct SolveFrameAccess {
   // the gradient of E).
   void linearize() {
     auto jac = ws.jac_.topLeftCorner(rows, num_vars);
-    fill_rows(s, terms, ws.global_, ws.pos_, ws.col_of_joint_.data(), translation_col, ws.e_.data(), &jac);
+    fill_rows(s, terms, ws.global_, ws.pos_, ws.col_of_joint_.data(), translation_col, ws.e_.data(), &jac,
+              opt.lambda);
     int row = 0;
     for (const FrameTerm& term : terms) {
       const double sw = std::sqrt(opt.lambda * term.weight);
@@ -249,11 +287,15 @@ struct SolveFrameAccess {
         }
         ws.r_[row + i] = sw * v;
       }
-      jac.middleRows(row, n) *= sw;
       row += n;
     }
     auto g = ws.g_.head(num_vars);
-    g = jac.transpose().lazyProduct(ws.r_.head(rows));
+    for (int c = 0; c < num_vars; ++c) {
+      const double* jc = ws.jac_.data() + c * ws.jac_.outerStride();
+      double v = 0;
+      for (int r = 0; r < rows; ++r) v += jc[r] * ws.r_[r];
+      g[c] = v;
+    }
     for (size_t a = 0; a < ws.active_.size(); ++a) {
       const auto k = static_cast<size_t>(ws.active_[a]);
       Quat d = ws.rot_init_[k].conjugate() * ws.rot_cur_[k];
@@ -270,36 +312,65 @@ struct SolveFrameAccess {
   // The damped Gauss-Newton step in constraint space (Woodbury):
   //   (A + J'^T J') step = -g,  A = blockdiag(J_p^T J_p + mu I):
   //   step = -(A^-1 g - B S^-1 J' A^-1 g),  B = A^-1 J'^T,  S = I + J' B (m x m, SPD, >= I).
+  // Plain loops over the 3-column blocks: the sizes are tiny and known only at run time,
+  // where Eigen's coefficient-wise products cost more than the arithmetic.
   void lm_step(double mu) {
-    const auto nv = static_cast<Eigen::Index>(num_vars);
-    auto jac = ws.jac_.topLeftCorner(rows, nv);
-    auto b = ws.b_.topLeftCorner(nv, rows);
-    auto a = ws.a_.head(nv);
-    auto g = ws.g_.head(nv);
+    const int m = rows;
+    const double* jac = ws.jac_.data();  // column c at jac + c * ldj
+    const Eigen::Index ldj = ws.jac_.outerStride();
+    double* b = ws.b_.data();  // B(c, r) at b[c + r * ldb]
+    const Eigen::Index ldb = ws.b_.outerStride();
+    double* sm = ws.s_.data();  // S(r, q) at sm[r + q * lds], lower triangle
+    const Eigen::Index lds = ws.s_.outerStride();
+    double* a = ws.a_.data();
+    const double* g = ws.g_.data();
+    for (int q = 0; q < m; ++q) {
+      for (int r = q; r < m; ++r) sm[r + q * lds] = r == q ? 1.0 : 0.0;
+    }
+    // One 3-column block: B_c = M J_c^T, S += J_c B_c (M = A_c^-1, symmetric).
+    auto add_block = [&](int c, const Mat3& inv) {
+      const double* j0 = jac + c * ldj;
+      const double* j1 = j0 + ldj;
+      const double* j2 = j1 + ldj;
+      for (int r = 0; r < m; ++r) {
+        const Vec3 br = inv * Vec3(j0[r], j1[r], j2[r]);
+        double* bc = b + c + r * ldb;
+        bc[0] = br.x();
+        bc[1] = br.y();
+        bc[2] = br.z();
+      }
+      for (int q = 0; q < m; ++q) {
+        const double* bq = b + c + q * ldb;
+        double* sq = sm + q * lds;
+        for (int r = q; r < m; ++r) sq[r] += j0[r] * bq[0] + j1[r] * bq[1] + j2[r] * bq[2];
+      }
+      const Vec3 ac = inv * Vec3(g[c], g[c + 1], g[c + 2]);
+      a[c] = ac.x();
+      a[c + 1] = ac.y();
+      a[c + 2] = ac.z();
+    };
     for (size_t i = 0; i < ws.active_.size(); ++i) {
       const Mat3& jp = ws.prior_jac_[i];
-      const Mat3 h = jp.transpose() * jp + mu * Mat3::Identity();
-      ws.a_inv_[i] = h.inverse();
-      const auto c = static_cast<Eigen::Index>(3 * i);
-      a.segment<3>(c) = ws.a_inv_[i] * g.segment<3>(c);
-      b.middleRows<3>(c) = ws.a_inv_[i].lazyProduct(jac.middleCols<3>(c).transpose());
+      ws.a_inv_[i] = (jp.transpose() * jp + mu * Mat3::Identity()).inverse();
+      add_block(static_cast<int>(3 * i), ws.a_inv_[i]);
     }
-    if (translation_col >= 0) {
-      const double inv = 1.0 / (translation_weight + mu);
-      a.segment<3>(translation_col) = inv * g.segment<3>(translation_col);
-      b.middleRows<3>(translation_col) = inv * jac.middleCols<3>(translation_col).transpose();
+    if (translation_col >= 0) add_block(translation_col, Mat3::Identity() / (translation_weight + mu));
+    double* y = ws.y_.data();
+    for (int r = 0; r < m; ++r) y[r] = 0;
+    for (int c = 0; c < num_vars; ++c) {
+      const double* jc = jac + c * ldj;
+      const double ac = a[c];
+      for (int r = 0; r < m; ++r) y[r] += jc[r] * ac;
     }
-    auto sm = ws.s_.topLeftCorner(rows, rows);
-    // Coefficient-based products: tiny sizes, and no GEMM blocking buffers.
-    sm = jac.lazyProduct(b);
-    sm.diagonal().array() += 1.0;
-    auto y = ws.y_.head(rows);
-    y = jac.lazyProduct(a);
-    cholesky_solve_in_place(sm, y);
-    auto step = ws.step_.head(nv);
-    step = a;
-    step -= b.lazyProduct(y);
-    step = -step;
+    auto s_block = ws.s_.topLeftCorner(m, m);
+    auto y_block = ws.y_.head(m);
+    cholesky_solve_in_place(s_block, y_block);
+    double* step = ws.step_.data();
+    for (int c = 0; c < num_vars; ++c) {
+      double by = 0;
+      for (int r = 0; r < m; ++r) by += b[c + r * ldb] * y[r];
+      step[c] = by - a[c];
+    }
   }
 
   // In-place Cholesky of an SPD matrix (lower triangle) and solve; S >= I here, so no pivoting.
@@ -330,8 +401,9 @@ struct SolveFrameAccess {
   }
 
   // rot_trial = rot_cur (+) scale * step; t_trial likewise.
+  // Only the variables' entries differ between rot_cur_ and rot_trial_ (both start as the
+  // input and only variables are written), so only those are rebuilt.
   void make_trial(double scale) {
-    std::copy(ws.rot_cur_.begin(), ws.rot_cur_.end(), ws.rot_trial_.begin());
     for (size_t i = 0; i < ws.active_.size(); ++i) {
       const auto k = static_cast<size_t>(ws.active_[i]);
       Quat q = ws.rot_cur_[k] * so3_exp(scale * ws.step_.segment<3>(static_cast<Eigen::Index>(3 * i)));
@@ -360,7 +432,7 @@ struct SolveFrameAccess {
   }
 
   int inner_lm(double& cost, bool& converged) {
-    double mu = 1e-3;
+    double mu = 1e-3, nu = 2.0;
     int it = 0;
     converged = false;
     while (it < opt.max_iterations) {
@@ -375,10 +447,18 @@ struct SolveFrameAccess {
         new_cost = eval_trial();
         if (std::isfinite(new_cost) && new_cost < cost) {
           accepted = true;
-          mu = std::max(mu / 3.0, 1e-12);
+          // Nielsen's update: the gain ratio rho = actual / predicted decrease sets the
+          // damping (predicted: E - |r + J s|^2 = -g.s + mu |s|^2 for the damped step).
+          const auto step = ws.step_.head(num_vars);
+          const double predicted = -ws.g_.head(num_vars).dot(step) + mu * step.squaredNorm();
+          const double rho = predicted > 0 ? (cost - new_cost) / predicted : 1.0;
+          const double t = 2.0 * rho - 1.0;
+          mu = std::max(mu * std::max(1.0 / 3.0, 1.0 - t * t * t), 1e-12);
+          nu = 2.0;
           break;
         }
-        mu *= 4.0;
+        mu *= nu;
+        nu *= 2.0;
       }
       if (!accepted) {  // no descent left at this precision: a minimum
         converged = true;
@@ -479,11 +559,17 @@ Status check_solve_args(const Skeleton& s, std::span<const FrameTerm> terms, con
 Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
                    std::span<Quat> local_rotations, Vec3& root_translation,
                    std::span<const Vec3> local_translations, SolveWorkspace& ws, SolveReport& out_report) {
-  out_report = SolveReport{};
-  MOTIONMILL_RETURN_IF_ERROR(check_solve_args(skeleton, terms, options, local_rotations, local_translations, ws));
-  out_report.converged = true;
-  if (terms.empty()) return {};
+  return solve_frame(skeleton, terms, options, local_rotations, root_translation, local_translations, ws, out_report,
+                     {});
+}
 
+// Solves one group of terms that shares no variable with the others (checked arguments).
+void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
+                 std::span<Quat> local_rotations, Vec3& root_translation,
+                 std::span<const Vec3> local_translations, SolveWorkspace& ws, SolveReport& out_report,
+                 std::span<const Quat> start_rotations) {
+  out_report = SolveReport{};
+  out_report.converged = true;
   SolveFrameAccess p{skeleton, terms, options, local_translations, ws};
   p.rows = count_rows(terms);
   const int nj = skeleton.num_joints();
@@ -495,7 +581,18 @@ Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, c
       if (k == t.chain_root) break;
     }
   }
+  // Joints whose pose the iterations change and read: the variables and the constrained
+  // joints (the whole path to the root when the root translation is a variable).
+  std::vector<char>& moving = ws.moving_mark_;
+  std::fill(moving.begin(), moving.end(), 0);
+  for (const FrameTerm& t : terms) {
+    for (JointIndex k = t.joint; k != kNoParent; k = skeleton.parent(k)) {
+      moving[static_cast<size_t>(k)] = 1;
+      if (k == t.chain_root && !options.solve_root_translation) break;
+    }
+  }
   ws.active_.clear();
+  ws.moving_.clear();
   for (JointIndex k = 0; k < nj; ++k) {
     if (ws.col_of_joint_[static_cast<size_t>(k)] != 0) {
       ws.col_of_joint_[static_cast<size_t>(k)] = 3 * static_cast<int>(ws.active_.size());
@@ -503,6 +600,7 @@ Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, c
     } else {
       ws.col_of_joint_[static_cast<size_t>(k)] = -1;
     }
+    if (moving[static_cast<size_t>(k)] != 0) ws.moving_.push_back(k);
   }
   p.num_vars = 3 * static_cast<int>(ws.active_.size());
   if (options.solve_root_translation) {
@@ -512,19 +610,30 @@ Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, c
   }
   std::copy(local_rotations.begin(), local_rotations.end(), ws.rot_init_.begin());
   std::copy(local_rotations.begin(), local_rotations.end(), ws.rot_cur_.begin());
+  std::copy(local_rotations.begin(), local_rotations.end(), ws.rot_trial_.begin());
   p.t_init = p.t_cur = root_translation;
   ws.shift_.head(p.rows).setZero();
+  ws.jac_.topLeftCorner(p.rows, p.num_vars).setZero();  // fill_rows writes the same blocks every step
 
-  p.fk(ws.rot_cur_, p.t_cur);
+  p.fk_all(ws.rot_cur_, p.t_cur);
   double cost = p.cost_at(ws.rot_cur_, p.t_cur, false);
   out_report.initial_cost = cost;
   out_report.final_cost = cost;
   out_report.max_residual = p.max_residual();
   if (!std::isfinite(cost)) {
     out_report.converged = false;
-    return {};  // reported, input untouched
+    return;  // reported, input untouched
   }
-  if (cost == 0 || p.num_vars == 0) return {};
+  if (cost == 0 || p.num_vars == 0) return;
+  if (!start_rotations.empty()) {  // a warm start, taken only where it is better
+    for (JointIndex k : ws.active_) ws.rot_trial_[static_cast<size_t>(k)] = start_rotations[static_cast<size_t>(k)];
+    p.t_trial = p.t_cur;
+    const double start_cost = p.eval_trial();
+    if (std::isfinite(start_cost) && start_cost < cost) {
+      p.accept_trial();
+      cost = start_cost;
+    }
+  }
 
   const bool hard = options.mode == SolverOptions::Mode::kHard;
   const int outer_max = hard ? std::max(1, options.max_outer_iterations) : 1;
@@ -570,6 +679,78 @@ Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, c
   out_report.max_residual = p.max_residual();
   for (JointIndex k : ws.active_) local_rotations[static_cast<size_t>(k)] = ws.rot_cur_[static_cast<size_t>(k)];
   if (options.solve_root_translation) root_translation = p.t_cur;
+}
+
+namespace {
+
+// Term groups that share no variable (union-find over the joints each term may rotate):
+// the objective is a sum over groups, so each is its own smaller problem with its own
+// convergence (one foot's plant does not keep iterating because the other creeps).
+// Writes the terms grouped into `grouped` and each group's end into `group_end`.
+void group_terms(const Skeleton& s, std::span<const FrameTerm> terms, bool shared_root,
+                 std::vector<FrameTerm>& grouped, std::vector<int>& group_end, std::vector<int>& owner,
+                 std::vector<int>& leader) {
+  const int n = static_cast<int>(terms.size());
+  leader.resize(static_cast<size_t>(n));
+  auto find = [&](int i) {
+    while (leader[static_cast<size_t>(i)] != i) i = leader[static_cast<size_t>(i)] = leader[static_cast<size_t>(leader[static_cast<size_t>(i)])];
+    return i;
+  };
+  std::fill(owner.begin(), owner.end(), -1);
+  for (int i = 0; i < n; ++i) {
+    leader[static_cast<size_t>(i)] = shared_root ? 0 : i;  // the root translation joins every term
+    const FrameTerm& t = terms[static_cast<size_t>(i)];
+    for (JointIndex k = s.parent(t.joint); k != kNoParent; k = s.parent(k)) {
+      int& o = owner[static_cast<size_t>(k)];
+      if (o < 0) {
+        o = i;
+      } else {
+        const int a = find(i), b = find(o);
+        leader[static_cast<size_t>(std::max(a, b))] = std::min(a, b);
+      }
+      if (k == t.chain_root) break;
+    }
+  }
+  grouped.clear();
+  group_end.clear();
+  for (int g = 0; g < n; ++g) {  // groups in order of their first term, terms in input order
+    if (find(g) != g) continue;
+    for (int i = g; i < n; ++i)
+      if (find(i) == g) grouped.push_back(terms[static_cast<size_t>(i)]);
+    group_end.push_back(static_cast<int>(grouped.size()));
+  }
+}
+
+}  // namespace
+
+Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
+                   std::span<Quat> local_rotations, Vec3& root_translation,
+                   std::span<const Vec3> local_translations, SolveWorkspace& ws, SolveReport& out_report,
+                   std::span<const Quat> start_rotations) {
+  out_report = SolveReport{};
+  MOTIONMILL_RETURN_IF_ERROR(check_solve_args(skeleton, terms, options, local_rotations, local_translations, ws));
+  if (!start_rotations.empty() && start_rotations.size() != local_rotations.size())
+    return error(ErrorCode::kInvalidArgument, "solve_frame: start_rotations: size " +
+                                                  std::to_string(start_rotations.size()) + ", need 0 or " +
+                                                  std::to_string(local_rotations.size()) + " (joints)");
+  out_report.converged = true;
+  if (terms.empty()) return {};
+  group_terms(skeleton, terms, options.solve_root_translation, ws.grouped_, ws.group_end_, ws.owner_,
+              ws.leader_);
+  // Iterations of the slowest group (the groups would run side by side); costs summed.
+  int begin = 0;
+  for (const int end : ws.group_end_) {
+    SolveReport r;
+    SolveFrameAccess::solve_group(skeleton, std::span<const FrameTerm>(ws.grouped_).subspan(static_cast<size_t>(begin),
+                                                                           static_cast<size_t>(end - begin)),
+                options, local_rotations, root_translation, local_translations, ws, r, start_rotations);
+    out_report.iterations = std::max(out_report.iterations, r.iterations);
+    out_report.initial_cost += r.initial_cost;
+    out_report.final_cost += r.final_cost;
+    out_report.max_residual = std::max(out_report.max_residual, r.max_residual);
+    out_report.converged = out_report.converged && r.converged;
+    begin = end;
+  }
   return {};
 }
 

@@ -51,13 +51,17 @@ class SolveWorkspace {
  private:
   friend struct SolveFrameAccess;
   friend Status solve_frame(const Skeleton&, std::span<const FrameTerm>, const SolverOptions&, std::span<Quat>,
-                            Vec3&, std::span<const Vec3>, SolveWorkspace&, SolveReport&);
+                            Vec3&, std::span<const Vec3>, SolveWorkspace&, SolveReport&, std::span<const Quat>);
   int num_joints_ = 0, max_rows_ = 0;
   double height_ = 1.0;
   std::vector<Quat> rot_init_, rot_cur_, rot_trial_, global_;
   std::vector<Vec3> pos_;
   std::vector<int> col_of_joint_;
   std::vector<JointIndex> active_;
+  std::vector<JointIndex> moving_;  // joints whose pose a step changes and the solve reads
+  std::vector<char> moving_mark_;
+  std::vector<FrameTerm> grouped_;       // the frame's terms, grouped by shared variables
+  std::vector<int> group_end_, owner_, leader_;
   std::vector<Mat3> a_inv_;      // (J_p^T J_p + mu I)^-1 per active joint
   std::vector<Mat3> prior_jac_;  // J_p per active joint
   Eigen::VectorXd e_, shift_, r_, g_, a_, step_, y_, prior_r_;
@@ -75,6 +79,16 @@ Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, c
                    std::span<Quat> local_rotations, Vec3& root_translation,
                    std::span<const Vec3> local_translations, SolveWorkspace& workspace,
                    SolveReport& out_report);
+
+// The same, starting the iterations from `start_rotations` ([J] local rotations, e.g. the
+// previous frame's correction applied to this frame) when that pose has a lower objective
+// than the input; the prior stays relative to the input `local_rotations`. Only the
+// variables' entries of `start_rotations` are read. Frames whose input cost is 0 are
+// still returned untouched.
+Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
+                   std::span<Quat> local_rotations, Vec3& root_translation,
+                   std::span<const Vec3> local_translations, SolveWorkspace& workspace,
+                   SolveReport& out_report, std::span<const Quat> start_rotations);
 
 // Total residual rows of a term list.
 int count_rows(std::span<const FrameTerm> terms);

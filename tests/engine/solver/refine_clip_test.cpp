@@ -7,8 +7,11 @@
 #include <iostream>
 #include <numeric>
 
+#include <tbb/task_arena.h>
+
 #include "engine/math/so3.h"
 #include "engine/metrics/constraint_metrics.h"
+#include "engine/solver/solve_frame.h"
 #include "tests/common/test_util.h"
 
 namespace motionmill {
@@ -41,12 +44,13 @@ Motion swinging(const Skeleton& s, long long frames) {
 
 struct Clip {
   Skeleton skeleton = two_arms();
-  Motion motion = swinging(skeleton, 60);
-  Poses poses = compute_poses(skeleton, motion);
+  Motion motion;
+  Poses poses;
   std::vector<JointIndex> identity = std::vector<JointIndex>(8);
   ClipConstraints constraints;
 
-  explicit Clip(std::vector<Constraint> list, int blend = 5) {
+  explicit Clip(std::vector<Constraint> list, int blend = 5, long long frames = 60)
+      : motion(swinging(skeleton, frames)), poses(compute_poses(skeleton, motion)) {
     std::iota(identity.begin(), identity.end(), 0);
     ConstraintContext ctx;
     ctx.target = &skeleton;
@@ -125,18 +129,52 @@ TEST(RefineClip, SoftTouchErrorShrinksAsLambdaGrows) {
   }
 }
 
-TEST(RefineClip, IsDeterministicAcrossRunsAndRangeSplits) {
-  Clip clip({clap(10, 25, 0.05), clap(40, 44, 0.0)});
+TEST(RefineClip, IsDeterministicAcrossRunsThreadCountsAndChunkAlignedSplits) {
+  // Spans cross the warm-start chunk boundaries (64, 128, 192).
+  const long long frames = 3 * kWarmStartChunk + 20;
+  Clip clip({clap(50, 80, 0.05), clap(120, 140, 0.0), clap(185, 200, 0.02)}, 5, frames);
   SolverOptions opt;
-  Motion whole = clip.motion, again = clip.motion, split = clip.motion;
-  ASSERT_TRUE(refine_clip(clip.skeleton, clip.constraints, opt, {0, 60}, whole, {}).ok());
-  ASSERT_TRUE(refine_clip(clip.skeleton, clip.constraints, opt, {0, 60}, again, {}).ok());
-  for (FrameRange r : {FrameRange{0, 13}, FrameRange{13, 29}, FrameRange{42, 18}})
+  Motion whole = clip.motion, again = clip.motion, one_thread = clip.motion, split = clip.motion;
+  ASSERT_TRUE(refine_clip(clip.skeleton, clip.constraints, opt, {0, frames}, whole, {}).ok());
+  ASSERT_TRUE(refine_clip(clip.skeleton, clip.constraints, opt, {0, frames}, again, {}).ok());
+  tbb::task_arena single(1);
+  single.execute([&] {
+    ASSERT_TRUE(refine_clip(clip.skeleton, clip.constraints, opt, {0, frames}, one_thread, {}).ok());
+  });
+  const long long c = kWarmStartChunk;
+  for (FrameRange r : {FrameRange{0, c}, FrameRange{c, 2 * c}, FrameRange{3 * c, frames - 3 * c}})
     ASSERT_TRUE(refine_clip(clip.skeleton, clip.constraints, opt, r, split, {}).ok());
-  for (long long f = 0; f < 60; ++f) {
+  for (long long f = 0; f < frames; ++f) {
     EXPECT_TRUE(same_bits(whole, again, f)) << "frame " << f;
+    EXPECT_TRUE(same_bits(whole, one_thread, f)) << "frame " << f;
     EXPECT_TRUE(same_bits(whole, split, f)) << "frame " << f;
   }
+}
+
+TEST(RefineClip, WarmStartsCutIterationsAndReachTheColdSolvesObjective) {
+  // Every frame solved on its own (solve_frame from its transfer) against refine_clip,
+  // which starts each frame from its predecessor's correction inside a chunk.
+  Clip clip({clap(10, 50, 0.0)});
+  SolverOptions opt;
+  Motion warm = clip.motion;
+  std::vector<SolveReport> reports(60);
+  ASSERT_TRUE(refine_clip(clip.skeleton, clip.constraints, opt, {0, 60}, warm, reports).ok());
+  SolveWorkspace ws(clip.skeleton, clip.constraints.max_rows());
+  long long cold_iterations = 0, warm_iterations = 0;
+  for (long long f = 0; f < 60; ++f) {
+    const auto terms = clip.constraints.terms(f);
+    if (terms.empty()) continue;
+    std::vector<Quat> rot(clip.motion.frame_rotations(f).begin(), clip.motion.frame_rotations(f).end());
+    Vec3 root = clip.motion.root_translations[static_cast<size_t>(f)];
+    SolveReport cold;
+    ASSERT_TRUE(solve_frame(clip.skeleton, terms, opt, rot, root, {}, ws, cold).ok());
+    cold_iterations += cold.iterations;
+    warm_iterations += reports[static_cast<size_t>(f)].iterations;
+    EXPECT_DOUBLE_EQ(reports[static_cast<size_t>(f)].initial_cost, cold.initial_cost) << "frame " << f;
+    EXPECT_NEAR(reports[static_cast<size_t>(f)].final_cost, cold.final_cost, 1e-4 * cold.final_cost) << "frame " << f;
+  }
+  std::cout << "iterations: cold " << cold_iterations << ", warm " << warm_iterations << "\n";
+  EXPECT_LT(warm_iterations, cold_iterations);
 }
 
 TEST(RefineClip, RejectsMismatchedInputs) {

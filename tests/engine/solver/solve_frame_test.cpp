@@ -244,6 +244,84 @@ TEST(SolveFrame, ChainRootLimitsWhichJointsMove) {
   EXPECT_FALSE(solve_frame(chain, std::span<const FrameTerm>(&term, 1), opt, all, root, {}, ws, report).ok());
 }
 
+// Root with two three-bone legs (joints 1-3 and 4-6), Y up.
+Skeleton two_legs() {
+  SkeletonDesc d;
+  d.joints = {{"hips", "", Vec3(0, 1, 0), {}},          {"l_up", "hips", Vec3(0.1, 0, 0), {}},
+              {"l_low", "l_up", Vec3(0, -0.45, 0), {}},  {"l_foot", "l_low", Vec3(0, -0.45, 0), {}},
+              {"r_up", "hips", Vec3(-0.1, 0, 0), {}},    {"r_low", "r_up", Vec3(0, -0.45, 0), {}},
+              {"r_foot", "r_low", Vec3(0, -0.45, 0), {}}};
+  return std::move(build_skeleton(d)).value();
+}
+
+TEST(SolveFrame, TermsThatShareNoJointAreSolvedAsSeparateProblems) {
+  // One pin per leg, each limited to its leg: the frame's objective is a sum of two
+  // independent problems, so solving both terms together must give exactly what solving
+  // each alone gives, and the report's iterations are those of the slower one.
+  const Skeleton s = two_legs();
+  std::vector<Quat> input(7, Quat::Identity());
+  input[2] = so3_exp(Vec3(0.4, 0, 0));
+  input[5] = so3_exp(Vec3(0.2, 0, 0.1));
+  FrameTerm left = point_term(3, Vec3(0.2, 0.25, 0.3), 1000), right = point_term(6, Vec3(-0.15, 0.2, -0.2), 1000);
+  left.chain_root = 1;
+  right.chain_root = 4;
+  const std::vector<FrameTerm> both = {left, right};
+  SolverOptions opt;
+  SolveWorkspace ws(s, count_rows(both));
+  std::vector<Quat> together = input, apart = input;
+  Vec3 root(0, 1, 0), root_apart(0, 1, 0);
+  SolveReport r_both, r_left, r_right;
+  ASSERT_TRUE(solve_frame(s, both, opt, together, root, {}, ws, r_both).ok());
+  ASSERT_TRUE(solve_frame(s, std::span<const FrameTerm>(&left, 1), opt, apart, root_apart, {}, ws, r_left).ok());
+  ASSERT_TRUE(solve_frame(s, std::span<const FrameTerm>(&right, 1), opt, apart, root_apart, {}, ws, r_right).ok());
+  EXPECT_EQ(std::memcmp(together.data(), apart.data(), together.size() * sizeof(Quat)), 0);
+  EXPECT_EQ(r_both.iterations, std::max(r_left.iterations, r_right.iterations));
+  EXPECT_DOUBLE_EQ(r_both.final_cost, r_left.final_cost + r_right.final_cost);
+  EXPECT_DOUBLE_EQ(r_both.max_residual, std::max(r_left.max_residual, r_right.max_residual));
+  EXPECT_GT(r_left.iterations, 0);
+  EXPECT_GT(r_right.iterations, 0);
+  // Without chain roots both terms may turn the hips: one problem, and a different answer.
+  left.chain_root = right.chain_root = kNoParent;
+  const std::vector<FrameTerm> shared = {left, right};
+  std::vector<Quat> joint = input;
+  root = Vec3(0, 1, 0);
+  ASSERT_TRUE(solve_frame(s, shared, opt, joint, root, {}, ws, r_both).ok());
+  EXPECT_GT(angle_between(joint[0], Quat::Identity()), 1e-4);
+}
+
+TEST(SolveFrame, AWarmStartNearTheSolutionConvergesFasterToTheSameObjective) {
+  ArmFrame f;
+  const Vec3 goal(0.6, 1.2, 0.3);
+  const std::vector<FrameTerm> terms = {point_term(2, goal, 1000)};
+  SolverOptions opt;
+  opt.tolerance = 1e-12;
+  std::vector<Quat> cold;
+  const SolveReport r_cold = solve(f, terms, opt, &cold);
+  ASSERT_TRUE(r_cold.converged);
+  // Start from the cold solution perturbed a little: same minimum, fewer iterations; the
+  // prior stays relative to the input pose.
+  std::vector<Quat> start = cold;
+  for (Quat& q : start) q = q * so3_exp(Vec3(0.01, -0.02, 0.01));
+  std::vector<Quat> rot = f.rot;
+  Vec3 root = f.root;
+  SolveWorkspace ws(f.arm, count_rows(terms));
+  SolveReport r_warm;
+  ASSERT_TRUE(solve_frame(f.arm, terms, opt, rot, root, {}, ws, r_warm, start).ok());
+  EXPECT_LT(r_warm.iterations, r_cold.iterations);
+  EXPECT_NEAR(r_warm.final_cost, r_cold.final_cost, 1e-9 * r_cold.final_cost);
+  EXPECT_DOUBLE_EQ(r_warm.initial_cost, r_cold.initial_cost);  // measured at the input
+  for (size_t k = 0; k < rot.size(); ++k) EXPECT_LT(angle_between(rot[k], cold[k]), 1e-5) << "joint " << k;
+  // A start worse than the input is ignored: the result is the cold solve, bit for bit.
+  std::vector<Quat> bad(f.rot.size(), so3_exp(Vec3(2.5, 0, 0)));
+  rot = f.rot;
+  root = f.root;
+  ASSERT_TRUE(solve_frame(f.arm, terms, opt, rot, root, {}, ws, r_warm, bad).ok());
+  EXPECT_EQ(std::memcmp(rot.data(), cold.data(), rot.size() * sizeof(Quat)), 0);
+  // A start of the wrong size is rejected.
+  bad.resize(2);
+  EXPECT_FALSE(solve_frame(f.arm, terms, opt, rot, root, {}, ws, r_warm, bad).ok());
+}
+
 TEST(SolveFrame, SoftModeErrorShrinksAsLambdaGrows) {
   ArmFrame f;
   const Vec3 goal(0.6, 1.2, 0.3);

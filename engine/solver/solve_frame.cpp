@@ -35,6 +35,8 @@ SolveWorkspace::SolveWorkspace(const Skeleton& skeleton, int max_rows)
   active_.reserve(j);
   moving_.reserve(j);
   moving_mark_.resize(j);
+  live_rows_.resize(static_cast<size_t>(max_rows_));
+  live_jac_.resize(3 * static_cast<size_t>(max_rows_));
   owner_.resize(j);
   grouped_.reserve(static_cast<size_t>(max_rows_));
   group_end_.reserve(static_cast<size_t>(max_rows_));
@@ -196,6 +198,7 @@ struct SolveFrameAccess {
   std::span<const Vec3> local_t;
   SolveWorkspace& ws;
   int rows = 0;
+  int live_rows = 0;  // rows with a non-zero Jacobian at the last linearize (ws.live_rows_)
   int num_vars = 0;  // columns
   int translation_col = -1;
   double translation_weight = 0;
@@ -272,6 +275,7 @@ struct SolveFrameAccess {
   // Jacobian J' (rows x num_vars), prior residual and blocks, gradient g = J^T r (half
   // the gradient of E).
   void linearize() {
+    live_rows = 0;
     auto jac = ws.jac_.topLeftCorner(rows, num_vars);
     fill_rows(s, terms, ws.global_, ws.pos_, ws.col_of_joint_.data(), translation_col, ws.e_.data(), &jac,
               opt.lambda);
@@ -284,16 +288,19 @@ struct SolveFrameAccess {
         if (term.kind == TermKind::kAbove && v <= 0) {
           v = 0;
           jac.row(row + i).setZero();
+        } else {
+          ws.live_rows_[static_cast<size_t>(live_rows++)] = row + i;
         }
         ws.r_[row + i] = sw * v;
       }
       row += n;
     }
     auto g = ws.g_.head(num_vars);
+    const int* live = ws.live_rows_.data();
     for (int c = 0; c < num_vars; ++c) {
       const double* jc = ws.jac_.data() + c * ws.jac_.outerStride();
       double v = 0;
-      for (int r = 0; r < rows; ++r) v += jc[r] * ws.r_[r];
+      for (int i = 0; i < live_rows; ++i) v += jc[live[i]] * ws.r_[live[i]];
       g[c] = v;
     }
     for (size_t a = 0; a < ws.active_.size(); ++a) {
@@ -315,34 +322,41 @@ struct SolveFrameAccess {
   // Plain loops over the 3-column blocks: the sizes are tiny and known only at run time,
   // where Eigen's coefficient-wise products cost more than the arithmetic.
   void lm_step(double mu) {
-    const int m = rows;
+    // Rows of inactive one-sided terms are zero: only the live rows enter S (m x m).
+    const int m = live_rows;
+    const int* live = ws.live_rows_.data();
     const double* jac = ws.jac_.data();  // column c at jac + c * ldj
     const Eigen::Index ldj = ws.jac_.outerStride();
-    double* b = ws.b_.data();  // B(c, r) at b[c + r * ldb]
+    double* b = ws.b_.data();  // B(c, i) at b[c + i * ldb], i a live row's position
     const Eigen::Index ldb = ws.b_.outerStride();
-    double* sm = ws.s_.data();  // S(r, q) at sm[r + q * lds], lower triangle
+    double* sm = ws.s_.data();  // S(i, k) at sm[i + k * lds], lower triangle
     const Eigen::Index lds = ws.s_.outerStride();
     double* a = ws.a_.data();
     const double* g = ws.g_.data();
-    for (int q = 0; q < m; ++q) {
-      for (int r = q; r < m; ++r) sm[r + q * lds] = r == q ? 1.0 : 0.0;
+    double* jl = ws.live_jac_.data();  // the live rows of one 3-column block, [3 x m]
+    for (int k = 0; k < m; ++k) {
+      for (int i = k; i < m; ++i) sm[i + k * lds] = i == k ? 1.0 : 0.0;
     }
     // One 3-column block: B_c = M J_c^T, S += J_c B_c (M = A_c^-1, symmetric).
     auto add_block = [&](int c, const Mat3& inv) {
       const double* j0 = jac + c * ldj;
       const double* j1 = j0 + ldj;
       const double* j2 = j1 + ldj;
-      for (int r = 0; r < m; ++r) {
+      for (int i = 0; i < m; ++i) {
+        const int r = live[i];
+        jl[3 * i] = j0[r];
+        jl[3 * i + 1] = j1[r];
+        jl[3 * i + 2] = j2[r];
         const Vec3 br = inv * Vec3(j0[r], j1[r], j2[r]);
-        double* bc = b + c + r * ldb;
+        double* bc = b + c + i * ldb;
         bc[0] = br.x();
         bc[1] = br.y();
         bc[2] = br.z();
       }
-      for (int q = 0; q < m; ++q) {
-        const double* bq = b + c + q * ldb;
-        double* sq = sm + q * lds;
-        for (int r = q; r < m; ++r) sq[r] += j0[r] * bq[0] + j1[r] * bq[1] + j2[r] * bq[2];
+      for (int k = 0; k < m; ++k) {
+        const double* bk = b + c + k * ldb;
+        double* sk = sm + k * lds;
+        for (int i = k; i < m; ++i) sk[i] += jl[3 * i] * bk[0] + jl[3 * i + 1] * bk[1] + jl[3 * i + 2] * bk[2];
       }
       const Vec3 ac = inv * Vec3(g[c], g[c + 1], g[c + 2]);
       a[c] = ac.x();
@@ -356,11 +370,11 @@ struct SolveFrameAccess {
     }
     if (translation_col >= 0) add_block(translation_col, Mat3::Identity() / (translation_weight + mu));
     double* y = ws.y_.data();
-    for (int r = 0; r < m; ++r) y[r] = 0;
+    for (int i = 0; i < m; ++i) y[i] = 0;
     for (int c = 0; c < num_vars; ++c) {
       const double* jc = jac + c * ldj;
       const double ac = a[c];
-      for (int r = 0; r < m; ++r) y[r] += jc[r] * ac;
+      for (int i = 0; i < m; ++i) y[i] += jc[live[i]] * ac;
     }
     auto s_block = ws.s_.topLeftCorner(m, m);
     auto y_block = ws.y_.head(m);
@@ -368,7 +382,7 @@ struct SolveFrameAccess {
     double* step = ws.step_.data();
     for (int c = 0; c < num_vars; ++c) {
       double by = 0;
-      for (int r = 0; r < m; ++r) by += b[c + r * ldb] * y[r];
+      for (int i = 0; i < m; ++i) by += b[c + i * ldb] * y[i];
       step[c] = by - a[c];
     }
   }

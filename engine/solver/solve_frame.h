@@ -60,6 +60,8 @@ class SolveWorkspace {
   std::vector<JointIndex> active_;
   std::vector<JointIndex> moving_;  // joints whose pose a step changes and the solve reads
   std::vector<char> moving_mark_;
+  std::vector<int> live_rows_;     // residual rows that enter the step (active one-sided rows)
+  std::vector<double> live_jac_;   // scratch of the step
   std::vector<FrameTerm> grouped_;       // the frame's terms, grouped by shared variables
   std::vector<int> group_end_, owner_, leader_;
   std::vector<Mat3> a_inv_;      // (J_p^T J_p + mu I)^-1 per active joint

@@ -1,98 +1,12 @@
 #pragma once
-// Bench fixture: one shipped clip retargeted onto a scaled copy of its own skeleton, up to
-// the unconstrained target FK (the wiring of tests/engine/solver/real_clip_test.cpp,
-// without GoogleTest). load() returns false and sets `error` when a piece fails, so a
-// benchmark can SkipWithError instead of crashing.
+// The benchmarks' clip fixture is the tests' (tests/common/retargeted_clip.h).
 
-#include <string>
-#include <vector>
-
-#include "engine/constraints/clip_constraints.h"
-#include "engine/kinematics/fk.h"
-#include "engine/retarget/plan.h"
-#include "engine/retarget/target_scale.h"
-#include "engine/retarget/transfer.h"
-#include "engine/skeleton/measure.h"
-#include "io/bvh/bvh_reader.h"
-#include "io/config/rig_file.h"
+#include "tests/common/retargeted_clip.h"
 
 namespace motionmill::bench {
 
-inline std::string source_path(const std::string& relative) {
-  return std::string(MOTIONMILL_SOURCE_DIR) + "/" + relative;
-}
+using fixture::RetargetedClip;
 
-struct RetargetedClip {
-  io::BvhData data;
-  Rig rig;
-  Skeleton target;
-  RetargetPlan plan;
-  Poses reference_poses;
-  ClipGround ground;
-  Motion transfer;
-  Poses unconstrained;
-  std::vector<Vec3> mapped;  // reference positions in the target world (root mode)
-  std::string error;
-
-  // bvh relative to tests/data/bvh, rig relative to configs/rigs.
-  bool load(const std::string& bvh, const std::string& rig_file, const ScaleSpec& scale,
-            const RetargetOptions& options = {}) {
-    Result<io::BvhData> d = io::read_bvh(source_path("tests/data/bvh/" + bvh));
-    if (!d.ok()) return fail(d.status());
-    data = std::move(d).value();
-    Result<Rig> r = io::load_rig(source_path("configs/rigs/" + rig_file));
-    if (!r.ok()) return fail(r.status());
-    rig = std::move(r).value();
-    Result<Skeleton> t = scale_skeleton(data.skeleton, &rig, scale);
-    if (!t.ok()) return fail(t.status());
-    target = std::move(t).value();
-    Result<JointMapping> m = map_joints(data.skeleton, &rig, target, &rig);
-    if (!m.ok()) return fail(m.status());
-    Result<RetargetPlan> p = build_plan(data.skeleton, target, std::move(m).value(), options, &data.motion);
-    if (!p.ok()) return fail(p.status());
-    plan = std::move(p).value();
-    plan.reference = &data.skeleton;  // the plan points at the members, not the locals
-    plan.target = &target;
-    reference_poses = compute_poses(data.skeleton, data.motion);
-    ground = estimate_ground(plan, data.motion, reference_poses);
-    transfer = make_target_motion(plan, data.motion);
-    const Status st = motionmill::transfer(plan, data.motion, reference_poses, ground,
-                                           {0, data.motion.num_frames()}, transfer);
-    if (!st.ok()) return fail(st);
-    unconstrained = compute_poses(target, transfer);
-    Vec3 origin = ground.first_root;
-    origin[axis_index(target.up_axis())] = ground.reference_floor;
-    mapped.resize(reference_poses.positions.size());
-    for (size_t i = 0; i < mapped.size(); ++i)
-      mapped[i] = origin + plan.leg_ratio * (plan.world_from_reference * reference_poses.positions[i] - origin);
-    return true;
-  }
-
-  // Target joint of a canonical rig key; kNoParent when the rig does not map it.
-  JointIndex joint(const std::string& canonical) const {
-    for (const auto& [key, name] : rig.map)
-      if (key == canonical) return target.find(name).value_or(kNoParent);
-    return kNoParent;
-  }
-
-  ConstraintContext context() const {
-    ConstraintContext ctx;
-    ctx.target = &target;
-    ctx.unconstrained_target = &unconstrained;
-    ctx.reference = &reference_poses;
-    ctx.reference_of_target = plan.mapping.reference_of_target;
-    ctx.reference_mapped_positions = mapped;
-    ctx.floor_height = ground.reference_floor;
-    ctx.up_axis = target.up_axis();
-    ctx.fps = data.motion.fps;
-    return ctx;
-  }
-
- private:
-  bool fail(const Status& st) {
-    error = st.to_string();
-    return false;
-  }
-};
+inline std::string source_path(const std::string& relative) { return fixture::fixture_path(relative); }
 
 }  // namespace motionmill::bench

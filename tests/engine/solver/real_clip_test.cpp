@@ -21,75 +21,13 @@
 #include "engine/solver/solve_frame.h"
 #include "io/bvh/bvh_reader.h"
 #include "io/config/rig_file.h"
+#include "tests/common/retargeted_clip.h"
 #include "tests/common/test_util.h"
 
 namespace motionmill {
 namespace {
 
-// One clip retargeted onto a scaled copy of its own skeleton, up to the unconstrained FK.
-struct RetargetedClip {
-  io::BvhData data;
-  Rig rig;
-  Skeleton target;
-  RetargetPlan plan;
-  Poses reference_poses;
-  ClipGround ground;
-  Motion transfer;
-  Poses unconstrained;
-  std::vector<Vec3> mapped;  // reference positions in the target world (root mode)
-  double height = 1;
-
-  bool load(const std::string& bvh, const std::string& rig_file, const ScaleSpec& scale) {
-    Result<io::BvhData> d = io::read_bvh(test::data_path("bvh/" + bvh));
-    if (!d.ok()) { ADD_FAILURE() << d.status().to_string(); return false; }
-    data = std::move(d).value();
-    Result<Rig> r = io::load_rig(test::source_path("configs/rigs/" + rig_file));
-    if (!r.ok()) { ADD_FAILURE() << r.status().to_string(); return false; }
-    rig = std::move(r).value();
-    Result<Skeleton> t = scale_skeleton(data.skeleton, &rig, scale);
-    if (!t.ok()) { ADD_FAILURE() << t.status().to_string(); return false; }
-    target = std::move(t).value();
-    Result<JointMapping> m = map_joints(data.skeleton, &rig, target, &rig);
-    if (!m.ok()) { ADD_FAILURE() << m.status().to_string(); return false; }
-    Result<RetargetPlan> p = build_plan(data.skeleton, target, std::move(m).value(), RetargetOptions{}, &data.motion);
-    if (!p.ok()) { ADD_FAILURE() << p.status().to_string(); return false; }
-    plan = std::move(p).value();
-    plan.reference = &data.skeleton;
-    plan.target = &target;
-    reference_poses = compute_poses(data.skeleton, data.motion);
-    ground = estimate_ground(plan, data.motion, reference_poses);
-    transfer = make_target_motion(plan, data.motion);
-    Status st = motionmill::transfer(plan, data.motion, reference_poses, ground, {0, data.motion.num_frames()}, transfer);
-    if (!st.ok()) { ADD_FAILURE() << st.to_string(); return false; }
-    unconstrained = compute_poses(target, transfer);
-    Vec3 origin = ground.first_root;
-    origin[axis_index(target.up_axis())] = ground.reference_floor;
-    mapped.resize(reference_poses.positions.size());
-    for (size_t i = 0; i < mapped.size(); ++i)
-      mapped[i] = origin + plan.leg_ratio * (plan.world_from_reference * reference_poses.positions[i] - origin);
-    height = skeleton_height(target);
-    return true;
-  }
-
-  JointIndex joint(const std::string& canonical) const {
-    for (const auto& [key, name] : rig.map)
-      if (key == canonical) return target.find(name).value_or(kNoParent);
-    return kNoParent;
-  }
-
-  ConstraintContext context() const {
-    ConstraintContext ctx;
-    ctx.target = &target;
-    ctx.unconstrained_target = &unconstrained;
-    ctx.reference = &reference_poses;
-    ctx.reference_of_target = plan.mapping.reference_of_target;
-    ctx.reference_mapped_positions = mapped;
-    ctx.floor_height = ground.reference_floor;
-    ctx.up_axis = target.up_axis();
-    ctx.fps = data.motion.fps;
-    return ctx;
-  }
-};
+using fixture::RetargetedClip;
 
 bool same_frame_bits(const Motion& a, const Motion& b, long long f) {
   const auto ra = a.frame_rotations(f), rb = b.frame_rotations(f);
@@ -103,6 +41,7 @@ class ClapClip : public ::testing::Test {
     ScaleSpec arms;
     arms.entries = {{"arms", 1.3}};
     loaded_ = clip_->load("meta27_walk_clap.bvh", "meta27.toml", arms);
+    if (!loaded_) ADD_FAILURE() << clip_->error;
   }
   static void TearDownTestSuite() { delete clip_; }
   static RetargetedClip* clip_;
@@ -243,7 +182,7 @@ TEST_P(WalkFeet, PlantsRemoveSkatingWithoutPenetrationOrJitter) {
   RetargetedClip c;
   ScaleSpec legs;
   legs.entries = {{"legs", GetParam()}};
-  ASSERT_TRUE(c.load("cmu_12_01_walk_cgspeed.bvh", "cmu.toml", legs));
+  ASSERT_TRUE(c.load("cmu_12_01_walk_cgspeed.bvh", "cmu.toml", legs)) << c.error;
   std::vector<JointIndex> feet;
   for (const char* key : {"LeftFoot", "LeftToes", "RightFoot", "RightToes"}) {
     const JointIndex j = c.joint(key);
@@ -304,10 +243,9 @@ TEST_P(WalkFeet, PlantsRemoveSkatingWithoutPenetrationOrJitter) {
 INSTANTIATE_TEST_SUITE_P(Legs, WalkFeet, ::testing::Values(0.8, 1.2));
 
 // Issue 7: the CMU walk with every detected contact (plants and floors), soft and hard mode,
-// legs x0.8 and x1.2. Gauss-Newton alone converged linearly on the soft plants (105 of 524
-// frames at max_iterations = 100 on legs x1.2); with the constraint curvature in the LM
-// system every frame converges in a handful of iterations. Prints the histogram (frames per
-// iteration count) that the issue asks for.
+// legs x0.8 and x1.2. Most frames converge in 3 iterations; on ~1 frame in 6 (legs near
+// full stretch) Gauss-Newton converges linearly and runs 20-100 iterations. Prints the
+// histogram (frames per iteration count) that the issue asks for.
 struct WalkContacts {
   RetargetedClip clip;
   std::unique_ptr<ClipConstraints> constraints;
@@ -315,7 +253,10 @@ struct WalkContacts {
   bool load(double legs) {
     ScaleSpec scale;
     scale.entries = {{"legs", legs}};
-    if (!clip.load("cmu_12_01_walk_cgspeed.bvh", "cmu.toml", scale)) return false;
+    if (!clip.load("cmu_12_01_walk_cgspeed.bvh", "cmu.toml", scale)) {
+      ADD_FAILURE() << clip.error;
+      return false;
+    }
     std::vector<JointIndex> feet;
     for (const char* key : {"LeftFoot", "LeftToes", "RightFoot", "RightToes"}) feet.push_back(clip.joint(key));
     const std::vector<Constraint> contacts =
@@ -365,13 +306,12 @@ TEST_P(WalkContactsConvergence, EveryConstrainedFrameConvergesInAFewIterations) 
   for (const auto& [it, n] : histogram) std::cout << " " << it << ":" << n;
   std::cout << "\n";
   ASSERT_GT(solved, 100);
-  // Issue 7 is not solved yet (its target: a handful of iterations on every frame). These
-  // bounds pin the Gauss-Newton state measured when the test was written (soft: 14 / 38
-  // frames at max_iterations, mean 21.0 / 22.5 iterations on legs x0.8 / x1.2) so that it
-  // cannot get worse unnoticed; tighten them when the solver is fixed.
+  // These bounds pin the state measured with warm starts and per-leg groups (soft: 9 / 8
+  // frames at max_iterations, mean 12.1 / 12.1 iterations on legs x0.8 / x1.2; it was 14 / 38
+  // and 21.0 / 22.5 with cold per-frame solves) so that it cannot get worse unnoticed.
   if (!hard) {
-    EXPECT_LE(non_converged, 40);
-    EXPECT_LE(static_cast<double>(total) / static_cast<double>(solved), 23.5);
+    EXPECT_LE(non_converged, 12);
+    EXPECT_LE(static_cast<double>(total) / static_cast<double>(solved), 13.5);
   }
 }
 

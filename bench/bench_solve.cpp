@@ -9,8 +9,10 @@
 // iteration is one full solve. Items = solved frames, so items_per_second is solved
 // frames/s. Counters: iterations (solver iterations per solve), E0 / E (initial and final
 // objective): GD "to the same objective" means its E reaches LM's.
-// BM_RefineClipFeet: refine_clip over the whole walk with its detected contacts (hard mode,
-// as configs/jobs/feet_cmu_walk.toml); items = constrained frames.
+// BM_RefineClipFeet/0|1: refine_clip over the whole walk with its detected contacts, soft
+// (the job default, as the end-to-end contacts run) or hard (as
+// configs/jobs/feet_cmu_walk.toml); warm starts within 64-frame chunks; items =
+// constrained frames.
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -146,8 +148,10 @@ void BM_RefineClipFeet(benchmark::State& state) {
   const long long frames = c->clip.transfer.num_frames();
   long long constrained = 0;
   for (long long f = 0; f < frames; ++f) constrained += all->active(f) ? 1 : 0;
-  SolverOptions hard;
-  hard.mode = SolverOptions::Mode::kHard;
+  // Arg 0: soft (the job default, what the end-to-end contacts run uses); 1: hard.
+  SolverOptions options;
+  if (state.range(0) == 1) options.mode = SolverOptions::Mode::kHard;
+  state.SetLabel(state.range(0) == 1 ? "hard" : "soft");
   std::vector<SolveReport> reports(static_cast<size_t>(frames));
   Motion refined = c->clip.transfer;
   for (auto _ : state) {
@@ -155,7 +159,7 @@ void BM_RefineClipFeet(benchmark::State& state) {
     refined.local_rotations = c->clip.transfer.local_rotations;
     refined.root_translations = c->clip.transfer.root_translations;
     state.ResumeTiming();
-    const Status st = refine_clip(c->clip.target, *all, hard, {0, frames}, refined, reports);
+    const Status st = refine_clip(c->clip.target, *all, options, {0, frames}, refined, reports);
     if (!st.ok()) return state.SkipWithError(st.to_string().c_str());
     benchmark::DoNotOptimize(refined.local_rotations.data());
   }
@@ -175,7 +179,7 @@ BENCHMARK(BM_SolveFrame)
     ->Args({1, 1, 100})
     ->Args({1, 1, 20000})
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_RefineClipFeet)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RefineClipFeet)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace motionmill::bench

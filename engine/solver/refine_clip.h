@@ -28,7 +28,11 @@
 
 namespace motionmill {
 
-inline constexpr long long kWarmStartChunk = 64;
+// A chunk's first frame starts cold, and on frames whose objective is nearly flat along a
+// direction (a near-straight leg's swivel) a cold and a warm solve can stop at different
+// poses: fewer, longer chunks mean fewer such seams. 256 still gives two chunks per
+// pipeline frame block (512) and 800 for a 200k-frame clip.
+inline constexpr long long kWarmStartChunk = 256;
 
 Status refine_clip(const Skeleton& target, const ClipConstraints& constraints, const SolverOptions& options,
                    FrameRange range, Motion& target_motion, std::span<SolveReport> out_reports);

@@ -130,9 +130,10 @@ TEST(RefineClip, SoftTouchErrorShrinksAsLambdaGrows) {
 }
 
 TEST(RefineClip, IsDeterministicAcrossRunsThreadCountsAndChunkAlignedSplits) {
-  // Spans cross the warm-start chunk boundaries (64, 128, 192).
+  // Spans cross the warm-start chunk boundaries (1, 2 and 3 chunks in).
   const long long frames = 3 * kWarmStartChunk + 20;
-  Clip clip({clap(50, 80, 0.05), clap(120, 140, 0.0), clap(185, 200, 0.02)}, 5, frames);
+  const long long c = kWarmStartChunk;
+  Clip clip({clap(c - 14, c + 16, 0.05), clap(2 * c - 8, 2 * c + 12, 0.0), clap(3 * c - 7, 3 * c + 8, 0.02)}, 5, frames);
   SolverOptions opt;
   Motion whole = clip.motion, again = clip.motion, one_thread = clip.motion, split = clip.motion;
   ASSERT_TRUE(refine_clip(clip.skeleton, clip.constraints, opt, {0, frames}, whole, {}).ok());
@@ -141,7 +142,6 @@ TEST(RefineClip, IsDeterministicAcrossRunsThreadCountsAndChunkAlignedSplits) {
   single.execute([&] {
     ASSERT_TRUE(refine_clip(clip.skeleton, clip.constraints, opt, {0, frames}, one_thread, {}).ok());
   });
-  const long long c = kWarmStartChunk;
   for (FrameRange r : {FrameRange{0, c}, FrameRange{c, 2 * c}, FrameRange{3 * c, frames - 3 * c}})
     ASSERT_TRUE(refine_clip(clip.skeleton, clip.constraints, opt, r, split, {}).ok());
   for (long long f = 0; f < frames; ++f) {

@@ -11,6 +11,7 @@
 //   - root_height_ratio: mean height of the target pelvis above the floor / the same for
 //     the reference pelvis (pelvis_joint; the root for most rigs), the floor estimated
 //     from the reference as in estimate_ground. 0 when the reference height is ~0.
+// Angles use fast_atan2 (engine/math/fast_atan2.h: within 2 ulp of std::atan2, vectorised).
 // Sizes: poses frame-major for the whole clip on their skeletons; mismatched sizes or
 // frame counts give an all-zero result (the caller computed them from one clip).
 
@@ -19,6 +20,7 @@
 #include "engine/kinematics/fk.h"
 #include "engine/motion/motion.h"
 #include "engine/retarget/plan.h"
+#include "engine/retarget/transfer.h"
 
 namespace motionmill {
 
@@ -31,5 +33,11 @@ struct RetargetMetrics {
 
 RetargetMetrics measure_retarget(const RetargetPlan& plan, const Poses& reference_poses, const Motion& target,
                                  const Poses& target_poses);
+
+// The same with the clip's ground already estimated (estimate_ground(plan, reference,
+// reference_poses), as transfer used it): the pipeline passes it instead of a second pass
+// over the reference poses. Same result as the overload above, bit for bit.
+RetargetMetrics measure_retarget(const RetargetPlan& plan, const Poses& reference_poses, const Motion& target,
+                                 const Poses& target_poses, const ClipGround& ground);
 
 }  // namespace motionmill

@@ -1,6 +1,8 @@
 #include "engine/motion/motion.h"
 
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <sstream>
 
 namespace motionmill {
@@ -14,6 +16,43 @@ Motion make_rest_motion(const Skeleton& skeleton, long long num_frames, double f
   m.local_rotations.assign(static_cast<size_t>(num_frames * m.num_joints), Quat::Identity());
   return m;
 }
+
+namespace {
+
+// 1 when any value of `m` might fail validate_motion's value checks (never 0 for one that
+// does). Boolean OR reductions and quiet comparisons only, so each loop vectorises.
+bool has_suspect_values(const Motion& m) {
+  static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double),
+                "the scans read Vec3 / Quat arrays as packed doubles");
+  // Flags are 64-bit integers, not bools: GCC 12 does not vectorise a bool reduction next
+  // to double lanes. x - x is 0 for finite x and NaN for inf / NaN (`==` is quiet).
+  std::int64_t suspect = 0;
+  const auto scan_vectors = [&](const LargeVector<Vec3>& values) {
+    const double* p = values.empty() ? nullptr : values.front().data();
+    const size_t n = 3 * values.size();
+    std::int64_t bad = 0;
+    for (size_t i = 0; i < n; ++i) bad |= (p[i] - p[i] == 0.0) ? 0 : 1;
+    suspect |= bad;
+  };
+  scan_vectors(m.root_translations);
+  scan_vectors(m.joint_translations);
+  // | |q| - 1 | <= 1e-6 is |q|^2 within [(1 - 1e-6)^2, (1 + 1e-6)^2]; the band below is
+  // narrower by 1e-9 of the tolerance each side, far more than the rounding of |q|^2 or
+  // sqrt. A NaN or infinite component makes the squared norm NaN or inf: outside.
+  constexpr double kLow = (1.0 - 0.999999999e-6) * (1.0 - 0.999999999e-6);
+  constexpr double kHigh = (1.0 + 0.999999999e-6) * (1.0 + 0.999999999e-6);
+  const double* q = m.local_rotations.empty() ? nullptr : m.local_rotations.front().coeffs().data();
+  const size_t num_quats = m.local_rotations.size();
+  std::int64_t bad = 0;
+  for (size_t i = 0; i < num_quats; ++i) {
+    const double* c = q + 4 * i;
+    const double n2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2] + c[3] * c[3];
+    bad |= (std::isgreaterequal(n2, kLow) & std::islessequal(n2, kHigh)) ? 0 : 1;
+  }
+  return (suspect | bad) != 0;
+}
+
+}  // namespace
 
 Status validate_motion(const Skeleton& skeleton, const Motion& m) {
   const auto fail = [](std::string msg, long long frame = -1, std::string joint = {}) {
@@ -37,6 +76,13 @@ Status validate_motion(const Skeleton& skeleton, const Motion& m) {
   if (!m.translation_animated.empty() && m.translation_animated.size() != j)
     return fail("translation_animated has " + std::to_string(m.translation_animated.size()) +
                 " entries, need " + std::to_string(j));
+  // One branch-free pass over all values decides whether the motion is clean (the normal
+  // case: this runs on every clip, twice). Only when it is not do the exact checks below
+  // run, in the original order, to name the first or worst offender. The pass flags
+  // every value the exact checks reject: non-finite components, and quaternions whose
+  // squared norm lies outside a band slightly narrower than |q| within 1e-6 (so a
+  // borderline one is decided by the exact test, which computes |q| as before).
+  if (!has_suspect_values(m)) return {};
   for (size_t i = 0; i < f; ++i) {
     if (!m.root_translations[i].allFinite())
       return fail("root translation is not finite", static_cast<long long>(i), skeleton.joint_name(0));

@@ -347,7 +347,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
   }
 
   t0 = Clock::now();
-  const RetargetMetrics rm = measure_retarget(plan, *reference_poses, out.motion, final_poses);
+  const RetargetMetrics rm = measure_retarget(plan, *reference_poses, out.motion, final_poses, ground);
   out.metrics.emplace_back("max_bone_length_error", rm.max_bone_length_error);
   out.metrics.emplace_back("mean_direction_error_deg", rm.mean_direction_error_deg);
   out.metrics.emplace_back("max_direction_error_deg", rm.max_direction_error_deg);

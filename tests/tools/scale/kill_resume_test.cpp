@@ -52,18 +52,27 @@ TEST(CliKillResume, ResumeAfterKill9EqualsUninterruptedRun) {
   // Kill -9 once at least one clip is complete and not all are; try a few kill times.
   const std::string partial = dir / "out/lib.h5.partial";
   size_t done_at_kill = 0;
-  for (double fraction : {0.5, 0.3, 0.7, 0.15, 0.85}) {
+  for (double fraction : {0.5, 0.3, 0.7, 0.15, 0.85, 0.1, 0.05, 0.2}) {
     std::error_code ec;
     fs::remove_all(dir / "out", ec);
     CliProcess p = start_cli({"run", job, "--threads", "2", "--quiet"}, {}, dir.path());
     const auto kill_at = p.start + std::chrono::duration<double>(fraction * ref.seconds);
-    while (std::chrono::steady_clock::now() < kill_at || !fs::exists(partial)) {
+    // Until the kill time with the .partial there; stop waiting if the run has already
+    // finished (its final archive exists).
+    while ((std::chrono::steady_clock::now() < kill_at || !fs::exists(partial)) && !fs::exists(dir / "out/lib.h5")) {
       if (std::chrono::steady_clock::now() > p.start + std::chrono::duration<double>(2 * ref.seconds + 10)) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
     ::kill(p.pid, SIGKILL);
     const CliResult killed = finish_cli(p, 30);
-    ASSERT_EQ(killed.signal, SIGKILL) << "the run ended before the kill: " << killed.err;
+    if (killed.signal != SIGKILL) {
+      // The run ended before the kill (this run was faster than the timed one, e.g. the
+      // timed one shared the cores with other tests): try an earlier kill.
+      ASSERT_EQ(killed.exit_code, 0) << "the run failed: " << killed.err;
+      std::printf("run finished before the kill at %.0f%%; trying another time\n", 100 * fraction);
+      done_at_kill = 0;
+      continue;
+    }
     done_at_kill = count_complete(partial);
     std::printf("killed at %.0f%% (%.2f s): %zu of %d clips complete in the .partial\n", 100 * fraction,
                 killed.seconds, done_at_kill, kCopies);

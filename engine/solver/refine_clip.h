@@ -8,8 +8,9 @@
 // frames are solved in order, each starting from the previous frame's correction
 // (input^-1 * result per joint) applied to its own input when that lowers its objective;
 // a chunk's first frame starts from its input. Constrained spans are smooth in time, so
-// this cuts the iterations several-fold and keeps the solution on one branch from frame to
-// frame. Parallel over chunks (oneTBB): the result is identical whatever the thread count,
+// this about halves the iterations on foot plants (21 -> 11 per frame on the CMU walk) and
+// makes neighbouring frames stop at nearby poses where the objective is nearly flat.
+// Parallel over chunks (oneTBB): the result is identical whatever the thread count,
 // and for any split of the clip into ranges at multiples of kWarmStartChunk.
 // Sizes: out_reports is empty or has one entry per motion frame ([F], indexed by frame);
 // entries of frames outside `range` are not written, frames without terms get a default

@@ -11,7 +11,10 @@ root="$(cd "$here/../.." && pwd)"
 build="${2:-$root/build-bvhfuzz}"
 
 mkdir -p "$build"
+# -O1 -g1: enough speed for the fuzzer and line numbers in its reports, at about half the
+# compile time of RelWithDebInfo's -O2 -g (this runs in CI on 2 cores).
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" \
       -DCMAKE_C_COMPILER=clang -DMOTIONMILL_BUILD_FUZZ=ON -DMOTIONMILL_BUILD_TESTS=OFF \
       -DMOTIONMILL_BUILD_BENCH=OFF -DMOTIONMILL_NATIVE=OFF > "$build/configure.log"
 cmake --build "$build" --target bvh_fuzz -j2

@@ -64,7 +64,8 @@ inline double fast_atan2(double y, double x) {
   // 0/0 -> 0/1 = 0 (num <= den, so den == 0 means both are zero: atan2 of two zeros is a
   // multiple of pi, chosen by the signs below); inf/inf -> 1 (the diagonal). NaN inputs
   // are returned as NaN at the end.
-  const bool both_inf = std::isinf(num) & std::isinf(den);
+  // Bitwise on ints, not && (a branch GCC would not if-convert; clang warns on & of bools).
+  const bool both_inf = (static_cast<int>(std::isinf(num)) & static_cast<int>(std::isinf(den))) != 0;
   const double q_ratio = num / (den == 0.0 ? 1.0 : den);
   const double q = both_inf ? 1.0 : q_ratio;
 

@@ -47,7 +47,7 @@ bool has_suspect_values(const Motion& m) {
   for (size_t i = 0; i < num_quats; ++i) {
     const double* c = q + 4 * i;
     const double n2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2] + c[3] * c[3];
-    bad |= (std::isgreaterequal(n2, kLow) & std::islessequal(n2, kHigh)) ? 0 : 1;
+    bad |= (static_cast<int>(std::isgreaterequal(n2, kLow)) & static_cast<int>(std::islessequal(n2, kHigh))) != 0 ? 0 : 1;
   }
   return (suspect | bad) != 0;
 }

@@ -12,6 +12,52 @@
 
 namespace motionmill {
 
+namespace {
+
+// Per-thread buffers of refine_chunk.
+struct ChunkState {
+  SolveWorkspace ws;
+  std::vector<Quat> input, correction, start;
+};
+
+// The frames of one chunk in order, each starting from the previous frame's correction
+// (when the previous frame was solved). On error, `failed_frame` is the frame.
+Status refine_chunk(const Skeleton& target, const ClipConstraints& constraints, const SolverOptions& options,
+                    FrameRange frames, Motion& motion, std::span<SolveReport> out_reports, ChunkState& cs,
+                    long long& failed_frame) {
+  const size_t nj = cs.input.size();
+  bool warm = false;  // cs.correction holds the previous frame's
+  for (long long f = frames.first; f != frames.end(); ++f) {
+    SolveReport report;
+    report.converged = true;
+    const std::span<const FrameTerm> terms = constraints.terms(f);
+    const std::span<Quat> rot = motion.frame_rotations(f);
+    bool changed = false;
+    if (!terms.empty()) {
+      std::copy(rot.begin(), rot.end(), cs.input.begin());
+      if (warm) {
+        for (size_t k = 0; k < nj; ++k) cs.start[k] = cs.input[k] * cs.correction[k];
+      }
+      Status st = solve_frame(target, terms, options, rot, motion.root_translations[static_cast<size_t>(f)],
+                              motion.frame_translations(f), cs.ws, report,
+                              warm ? std::span<const Quat>(cs.start) : std::span<const Quat>());
+      if (!st.ok()) {
+        failed_frame = f;
+        return st;
+      }
+      changed = report.iterations > 0;
+    }
+    if (changed) {
+      for (size_t k = 0; k < nj; ++k) cs.correction[k] = cs.input[k].conjugate() * rot[k];
+    }
+    warm = changed;
+    if (!out_reports.empty()) out_reports[static_cast<size_t>(f)] = report;
+  }
+  return {};
+}
+
+}  // namespace
+
 Status refine_clip(const Skeleton& target, const ClipConstraints& constraints, const SolverOptions& options,
                    FrameRange range, Motion& motion, std::span<SolveReport> out_reports) {
   if (motion.num_joints != target.num_joints())
@@ -37,19 +83,14 @@ Status refine_clip(const Skeleton& target, const ClipConstraints& constraints, c
   std::mutex error_mutex;
   long long error_frame = -1;
   Status first_error;
-  // One workspace per thread, sized once for the clip's largest frame.
-  struct ChunkState {
-    SolveWorkspace ws;
-    std::vector<Quat> input, correction, start;
-  };
   const auto nj = static_cast<size_t>(target.num_joints());
+  // One workspace per thread, sized once for the clip's largest frame.
   tbb::enumerable_thread_specific<ChunkState> states([&] {
     return ChunkState{SolveWorkspace(target, constraints.max_rows()), std::vector<Quat>(nj),
                       std::vector<Quat>(nj), std::vector<Quat>(nj)};
   });
-  // Chunks of kWarmStartChunk frames aligned to absolute frame numbers, solved in order
-  // inside a chunk: each frame starts from the previous frame's correction. A chunk's
-  // result depends only on its own frames, whatever the schedule.
+  // Chunks of kWarmStartChunk frames aligned to absolute frame numbers, in parallel; a
+  // chunk's result depends only on its own frames, whatever the schedule.
   const long long first_chunk = range.first / kWarmStartChunk;
   const long long end_chunk = (range.end() + kWarmStartChunk - 1) / kWarmStartChunk;
   tbb::parallel_for(tbb::blocked_range<long long>(first_chunk, end_chunk, 1),
@@ -58,38 +99,17 @@ Status refine_clip(const Skeleton& target, const ClipConstraints& constraints, c
                       for (long long c = chunks.begin(); c != chunks.end(); ++c) {
                         const long long begin = std::max(range.first, c * kWarmStartChunk);
                         const long long end = std::min(range.end(), (c + 1) * kWarmStartChunk);
-                        bool warm = false;  // cs.correction holds the previous frame's
-                        for (long long f = begin; f != end; ++f) {
-                          SolveReport report;
-                          report.converged = true;
-                          const std::span<const FrameTerm> terms = constraints.terms(f);
-                          const std::span<Quat> rot = motion.frame_rotations(f);
-                          bool changed = false;
-                          if (!terms.empty()) {
-                            std::copy(rot.begin(), rot.end(), cs.input.begin());
-                            if (warm) {
-                              for (size_t k = 0; k < nj; ++k) cs.start[k] = cs.input[k] * cs.correction[k];
-                            }
-                            Status st = solve_frame(target, terms, options, rot,
-                                                    motion.root_translations[static_cast<size_t>(f)],
-                                                    motion.frame_translations(f), cs.ws, report,
-                                                    warm ? std::span<const Quat>(cs.start) : std::span<const Quat>());
-                            if (!st.ok()) {
-                              std::lock_guard<std::mutex> lock(error_mutex);
-                              if (error_frame < 0 || f < error_frame) {
-                                error_frame = f;
-                                st.context().frame = f;
-                                first_error = std::move(st);
-                              }
-                              return;
-                            }
-                            changed = report.iterations > 0;
+                        long long failed_frame = -1;
+                        Status st = refine_chunk(target, constraints, options, {begin, end - begin}, motion,
+                                                 out_reports, cs, failed_frame);
+                        if (!st.ok()) {
+                          std::lock_guard<std::mutex> lock(error_mutex);
+                          if (error_frame < 0 || failed_frame < error_frame) {
+                            error_frame = failed_frame;
+                            st.context().frame = failed_frame;
+                            first_error = std::move(st);
                           }
-                          if (changed) {
-                            for (size_t k = 0; k < nj; ++k) cs.correction[k] = cs.input[k].conjugate() * rot[k];
-                          }
-                          warm = changed;
-                          if (!out_reports.empty()) out_reports[static_cast<size_t>(f)] = report;
+                          return;
                         }
                       }
                     });

@@ -344,10 +344,11 @@ struct SolveFrameAccess {
       const double* j2 = j1 + ldj;
       for (int i = 0; i < m; ++i) {
         const int r = live[i];
-        jl[3 * i] = j0[r];
-        jl[3 * i + 1] = j1[r];
-        jl[3 * i + 2] = j2[r];
-        const Vec3 br = inv * Vec3(j0[r], j1[r], j2[r]);
+        const Vec3 jr(j0[r], j1[r], j2[r]);
+        jl[3 * i] = jr.x();
+        jl[3 * i + 1] = jr.y();
+        jl[3 * i + 2] = jr.z();
+        const Vec3 br = inv * jr;
         double* bc = b + c + i * ldb;
         bc[0] = br.x();
         bc[1] = br.y();
@@ -578,10 +579,11 @@ Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, c
 }
 
 // Solves one group of terms that shares no variable with the others (checked arguments).
-void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
-                 std::span<Quat> local_rotations, Vec3& root_translation,
-                 std::span<const Vec3> local_translations, SolveWorkspace& ws, SolveReport& out_report,
-                 std::span<const Quat> start_rotations) {
+void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const FrameTerm> terms,
+                                   const SolverOptions& options, std::span<Quat> local_rotations,
+                                   Vec3& root_translation, std::span<const Vec3> local_translations,
+                                   SolveWorkspace& ws, SolveReport& out_report,
+                                   std::span<const Quat> start_rotations) {
   out_report = SolveReport{};
   out_report.converged = true;
   SolveFrameAccess p{skeleton, terms, options, local_translations, ws};
@@ -660,7 +662,7 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
                       ? p.inner_lm(cost, inner_converged)
                       : p.inner_gd(cost, inner_converged, alpha);
     p.fk(ws.rot_cur_, p.t_cur);
-    const double true_cost = p.cost_at(ws.rot_cur_, p.t_cur, false);  // refreshes e_
+    p.cost_at(ws.rot_cur_, p.t_cur, false);  // refreshes e_ with the true residuals
     const double worst = p.max_residual();
     if (!hard) {
       converged = inner_converged;
@@ -683,7 +685,6 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
       }
     }
     cost = p.cost_at(ws.rot_cur_, p.t_cur, true);
-    (void)true_cost;
   }
   p.fk(ws.rot_cur_, p.t_cur);
   const double final_cost = p.cost_at(ws.rot_cur_, p.t_cur, false);
@@ -706,8 +707,12 @@ void group_terms(const Skeleton& s, std::span<const FrameTerm> terms, bool share
                  std::vector<int>& leader) {
   const int n = static_cast<int>(terms.size());
   leader.resize(static_cast<size_t>(n));
-  auto find = [&](int i) {
-    while (leader[static_cast<size_t>(i)] != i) i = leader[static_cast<size_t>(i)] = leader[static_cast<size_t>(leader[static_cast<size_t>(i)])];
+  auto find = [&](int i) {  // with path halving
+    while (leader[static_cast<size_t>(i)] != i) {
+      int& up = leader[static_cast<size_t>(i)];
+      up = leader[static_cast<size_t>(up)];
+      i = up;
+    }
     return i;
   };
   std::fill(owner.begin(), owner.end(), -1);

@@ -15,6 +15,7 @@
 #include "engine/kinematics/fk.h"
 #include "engine/math/so3.h"
 #include "engine/skeleton/measure.h"
+#include "engine/solver/limb_start.h"
 
 namespace motionmill {
 
@@ -254,6 +255,16 @@ struct SolveFrameAccess {
       }
     }
     return prior + c;
+  }
+
+  // Whether a one-sided row is violated at the pose last passed to cost_at().
+  bool one_sided_active() const {
+    int row = 0;
+    for (const FrameTerm& term : terms) {
+      if (term.kind == TermKind::kAbove && ws.e_[row] > 0) return true;
+      row += term_rows(term);
+    }
+    return false;
   }
 
   double max_residual() const {
@@ -650,11 +661,32 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
       cost = start_cost;
     }
   }
-
+  // A planted leg starts from its reduced minimum (limb_start.h). When no floor is in the
+  // way, that is the answer: hard mode, the constrained minimum (when it meets every
+  // target); soft mode, the penalty minimum (to first order in 1 / (lambda weight)).
   const bool hard = options.mode == SolverOptions::Mode::kHard;
-  const int outer_max = hard ? std::max(1, options.max_outer_iterations) : 1;
+  int limb_iterations = 0;
+  bool limb_solved = false;
+  if (options.limb_start && !options.solve_root_translation) {
+    if (const std::optional<TwoBoneLimb> limb = find_two_bone_limb(skeleton, terms, ws.active_)) {
+      p.fk(ws.rot_cur_, p.t_cur);
+      for (JointIndex k : ws.active_) ws.rot_trial_[static_cast<size_t>(k)] = ws.rot_cur_[static_cast<size_t>(k)];
+      if (limb_minimum(skeleton, *limb, terms, hard ? -1.0 : options.lambda, ws.rot_init_, ws.global_, ws.pos_,
+                       ws.rot_trial_, limb_iterations)) {
+        p.t_trial = p.t_cur;
+        const double limb_cost = p.eval_trial();
+        if (std::isfinite(limb_cost) && limb_cost < cost) {
+          limb_solved = hard ? p.max_residual() <= options.residual_tolerance : !p.one_sided_active();
+          p.accept_trial();
+          cost = limb_cost;
+        }
+      }
+    }
+  }
+
+  const int outer_max = limb_solved ? 0 : hard ? std::max(1, options.max_outer_iterations) : 1;
   double alpha = 1.0 / (1.0 + options.lambda);
-  bool converged = false;
+  bool converged = limb_solved;
   int iterations = 0;
   for (int outer = 0; outer < outer_max; ++outer) {
     bool inner_converged = false;
@@ -688,7 +720,7 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
   }
   p.fk(ws.rot_cur_, p.t_cur);
   const double final_cost = p.cost_at(ws.rot_cur_, p.t_cur, false);
-  out_report.iterations = iterations;
+  out_report.iterations = iterations + limb_iterations;
   out_report.converged = converged;
   out_report.final_cost = final_cost;
   out_report.max_residual = p.max_residual();

@@ -19,6 +19,9 @@ struct SolverOptions {
   // Hard mode: stop the outer loop once every residual is below this (length units).
   double residual_tolerance = 1e-10;
   int max_outer_iterations = 50;  // hard mode multiplier updates
+  // Start two-bone limb groups (a planted leg) from the prior minimum over the poses that
+  // meet their point targets (limb_start.h), when that lowers the objective.
+  bool limb_start = true;
 };
 
 // What one frame's solve did. A frame that does not converge is reported, not failed.

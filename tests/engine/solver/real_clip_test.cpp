@@ -9,9 +9,11 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <numbers>
 #include <tuple>
 
 #include "engine/constraints/contact_detection.h"
+#include "engine/math/so3.h"
 #include "engine/metrics/constraint_metrics.h"
 #include "engine/retarget/plan.h"
 #include "engine/retarget/target_scale.h"
@@ -243,9 +245,9 @@ TEST_P(WalkFeet, PlantsRemoveSkatingWithoutPenetrationOrJitter) {
 INSTANTIATE_TEST_SUITE_P(Legs, WalkFeet, ::testing::Values(0.8, 1.2));
 
 // Issue 7: the CMU walk with every detected contact (plants and floors), soft and hard mode,
-// legs x0.8 and x1.2. Most frames converge in 3 iterations; on ~1 frame in 6 (legs near
-// full stretch) Gauss-Newton converges linearly and runs 20-100 iterations. Prints the
-// histogram (frames per iteration count) that the issue asks for.
+// legs x0.8 and x1.2. Without the limb start, ~1 frame in 6 (legs near full stretch) ran
+// 20-100 Gauss-Newton iterations (linear convergence). Prints the histogram (frames per
+// iteration count) that the issue asks for.
 struct WalkContacts {
   RetargetedClip clip;
   std::unique_ptr<ClipConstraints> constraints;
@@ -306,24 +308,28 @@ TEST_P(WalkContactsConvergence, EveryConstrainedFrameConvergesInAFewIterations) 
   for (const auto& [it, n] : histogram) std::cout << " " << it << ":" << n;
   std::cout << "\n";
   ASSERT_GT(solved, 100);
-  // These bounds pin the state measured with warm starts and per-leg groups (soft: 9 / 8
-  // frames at max_iterations, mean 12.1 / 12.1 iterations on legs x0.8 / x1.2; it was 14 / 38
-  // and 21.0 / 22.5 with cold per-frame solves) so that it cannot get worse unnoticed.
+  // These bounds pin the state measured with the limb start (limb_start.h; its Newton
+  // steps count as iterations): soft 0 / 0 frames non-converged, mean 3.42 / 3.43
+  // iterations on legs x0.8 / x1.2 (11.9 / 11.8, with 7 / 6 frames at max_iterations,
+  // without it); hard mean 14.9 / 16.4 (61.8 / 62.1), its non-converged frames being
+  // targets beyond the leg's reach. So that it cannot get worse unnoticed.
+  const double mean = static_cast<double>(total) / static_cast<double>(solved);
   if (!hard) {
-    EXPECT_LE(non_converged, 12);
-    EXPECT_LE(static_cast<double>(total) / static_cast<double>(solved), 13.5);
+    EXPECT_LE(non_converged, 1);
+    EXPECT_LE(mean, 4.0);
+  } else {
+    EXPECT_LE(mean, 19.0);
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(LegsAndMode, WalkContactsConvergence,
                          ::testing::Combine(::testing::Values(0.8, 1.2), ::testing::Values(false, true)));
 
-// The frame the issue measured (legs x1.2, frame 13, soft mode). Since the rigid ankle+toe
-// plants it carries six terms (plants on LeftFoot and LeftToeBase, floors on both feet),
-// not the three of the issue, and Gauss-Newton reaches E = 1.18007 in 28 iterations
-// (converged); a run to a much tighter tolerance must not find a lower E beyond the
-// tolerance, and a gradient descent from the transfer stops higher (1.32377: another
-// local minimum).
+// The frame the issue measured (legs x1.2, frame 13, soft mode). It carries six terms
+// (plants on LeftFoot and LeftToeBase, floors on both feet). Plain Gauss-Newton from the
+// transfer creeps for 28 iterations to E = 1.18007, another local minimum (the knee 77 deg
+// away); the limb start (limb_start.h) reaches E = 1.17052 in a few Newton steps, and the
+// plain solver started there and run to a far tighter tolerance finds nothing lower.
 TEST(WalkContactsFrame13, SoftPlantConvergesInAFewIterations) {
   WalkContacts w;
   ASSERT_TRUE(w.load(1.2));
@@ -333,27 +339,35 @@ TEST(WalkContactsFrame13, SoftPlantConvergesInAFewIterations) {
     std::cout << "  term " << (t.kind == TermKind::kPoint ? "point" : "above") << " joint "
               << w.clip.target.joint_name(t.joint) << " weight " << t.weight << "\n";
   SolveWorkspace ws(w.clip.target, w.constraints->max_rows());
-  auto solve = [&](const SolverOptions& opt, SolveReport& out_report) {
+  auto solve = [&](const SolverOptions& opt, SolveReport& out_report, std::span<const Quat> start = {}) {
     std::vector<Quat> rot(w.clip.transfer.frame_rotations(f).begin(), w.clip.transfer.frame_rotations(f).end());
     Vec3 root = w.clip.transfer.root_translations[static_cast<size_t>(f)];
     EXPECT_TRUE(solve_frame(w.clip.target, terms, opt, rot, root, w.clip.transfer.frame_translations(f), ws,
-                            out_report)
+                            out_report, start)
                     .ok());
     return rot;
   };
-  SolveReport r, tight;
-  solve(SolverOptions{}, r);
-  SolverOptions strict;
+  SolveReport r, plain, polished;
+  const std::vector<Quat> result = solve(SolverOptions{}, r);
+  SolverOptions no_limb;
+  no_limb.limb_start = false;
+  solve(no_limb, plain);
+  SolverOptions strict = no_limb;
   strict.tolerance = 1e-15;
   strict.max_iterations = 2000;
-  solve(strict, tight);
+  const std::vector<Quat> tight = solve(strict, polished, result);
+  double moved = 0;
+  for (size_t k = 0; k < result.size(); ++k) moved = std::max(moved, angle_between(result[k], tight[k]));
   std::cout << "frame 13: E0 " << r.initial_cost << ", E " << r.final_cost << " in " << r.iterations
-            << " iterations (converged " << r.converged << "); tolerance 1e-15: E " << tight.final_cost << " in "
-            << tight.iterations << " iterations\n";
+            << " iterations (converged " << r.converged << "); plain LM " << plain.final_cost << " in "
+            << plain.iterations << "; polished to 1e-15: E " << polished.final_cost << " in " << polished.iterations
+            << " iterations, joints moved <= " << moved * 180 / std::numbers::pi << " deg\n";
   EXPECT_TRUE(r.converged);
-  EXPECT_LE(r.iterations, 30);
-  EXPECT_LE(r.final_cost, 1.1801);
-  EXPECT_LE(r.final_cost - tight.final_cost, 1e-5 * tight.final_cost);
+  EXPECT_LE(r.iterations, 10);
+  EXPECT_LE(r.final_cost, 1.1706);
+  EXPECT_LT(r.final_cost, plain.final_cost - 5e-3);
+  EXPECT_LE(r.final_cost - polished.final_cost, 1e-8 * polished.final_cost);
+  EXPECT_LT(moved, 1e-6);
 }
 
 }  // namespace

@@ -295,6 +295,7 @@ TEST(SolveFrame, AWarmStartNearTheSolutionConvergesFasterToTheSameObjective) {
   const std::vector<FrameTerm> terms = {point_term(2, goal, 1000)};
   SolverOptions opt;
   opt.tolerance = 1e-12;
+  opt.limb_start = false;  // the arm is a two-bone limb: test the warm start of the plain solve
   std::vector<Quat> cold;
   const SolveReport r_cold = solve(f, terms, opt, &cold);
   ASSERT_TRUE(r_cold.converged);

@@ -1,0 +1,293 @@
+#include "engine/solver/limb_start.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "engine/math/so3.h"
+
+namespace motionmill {
+
+namespace {
+
+bool contains(std::span<const JointIndex> sorted, JointIndex j) {
+  return std::binary_search(sorted.begin(), sorted.end(), j);
+}
+
+// The start projected onto the feasible set: the knee on its circle in the start's knee
+// plane, each bone turned onto its new direction by the shortest arc.
+struct LimbProjection {
+  Vec3 hip_pos;
+  Quat parent_global = Quat::Identity();
+  Quat hip_global;             // start pose
+  Quat knee_local, end_local;  // start pose
+  Vec3 thigh, shin, foot;      // bone vectors in the hip's, knee's and end's frames
+  Vec3 knee_start;             // the start's knee position
+  Vec3 end_target, tip_target;
+  bool has_tip = false;
+  Quat init[3];  // prior pose of hip, knee, end
+
+  // World rotations of hip, knee, end; false when the end target is out of reach.
+  bool project(Quat out[3]) const {
+    const double l1 = thigh.norm(), l2 = shin.norm();
+    const Vec3 reach = end_target - hip_pos;
+    const double d = reach.norm();
+    const double margin = 1e-9 * (l1 + l2);
+    if (!(d < l1 + l2 - margin && d > std::abs(l1 - l2) + margin)) return false;
+    // The knee's circle: at the thigh's length from the hip and the shin's from the end.
+    const Vec3 axis = reach / d;
+    const double along = (l1 * l1 - l2 * l2 + d * d) / (2.0 * d);
+    const double radius = std::sqrt(std::max(0.0, l1 * l1 - along * along));
+    const Vec3 plane = (knee_start - hip_pos) - (knee_start - hip_pos).dot(axis) * axis;
+    const Vec3 e1 = plane.norm() > 1e-9 * l1 ? Vec3(plane.normalized()) : Vec3(axis.unitOrthogonal());
+    const Vec3 knee = hip_pos + along * axis + radius * e1;
+    const Quat gh = (Quat::FromTwoVectors(hip_global * thigh, knee - hip_pos) * hip_global).normalized();
+    const Quat gk0 = gh * knee_local;
+    const Quat gk = (Quat::FromTwoVectors(gk0 * shin, end_target - knee) * gk0).normalized();
+    out[0] = gh;
+    out[1] = gk;
+    if (has_tip) {
+      const Quat ge0 = gk * end_local;
+      out[2] = (Quat::FromTwoVectors(ge0 * foot, tip_target - end_target) * ge0).normalized();
+    } else {
+      out[2] = gk * init[2];  // no term turns the end: its prior optimum (one-sided terms aside)
+    }
+    return true;
+  }
+};
+
+// The constrained problem on the feasible set itself. A state is the limb's world
+// rotations; it moves only by motions that keep the targets met exactly:
+//   swivel  hip and knee turn together about the hip -> end axis (the end stays put);
+//   thigh   the hip turns about the thigh, the knee's world rotation stays;
+//   shin    the knee turns about the shin, the end's world rotation stays;
+//   foot    (with a tip) the end turns about the end -> tip axis.
+// The gradient of the prior along these is analytic; Newton's Hessian is its central
+// difference (4 parameters at most).
+struct LimbManifold {
+  const LimbProjection& f;
+  Vec3 axis;  // hip -> end target, unit
+  struct State {
+    Quat hip, knee, end;  // world rotations
+  };
+
+  int num_params() const { return f.has_tip ? 4 : 3; }
+  Vec3 knee_pos(const State& st) const { return f.hip_pos + st.hip * f.thigh; }
+
+  // Prior residual quaternions init^-1 L per joint (canonical); the end's only with a tip.
+  int offsets(const State& st, Quat q[3]) const {
+    q[0] = canonical((f.init[0].conjugate() * (f.parent_global.conjugate() * st.hip)).normalized());
+    q[1] = canonical((f.init[1].conjugate() * (st.hip.conjugate() * st.knee)).normalized());
+    if (!f.has_tip) return 2;
+    q[2] = canonical((f.init[2].conjugate() * (st.knee.conjugate() * st.end)).normalized());
+    return 3;
+  }
+  double energy(const State& st) const {
+    Quat q[3];
+    const int joints = offsets(st, q);
+    double e = 0;
+    for (int j = 0; j < joints; ++j) e += 8.0 * q[j].vec().squaredNorm();
+    return e;
+  }
+  // dE/dtheta. With local right perturbations delta_j, dE/ddelta_j = 8 w_j v_j, and a world
+  // angular velocity w_j of joint j's frame gives delta_j = G_j^-1 (w_j - w_parent).
+  void gradient(const State& st, double* g) const {
+    Quat q[3];
+    const int joints = offsets(st, q);
+    const Vec3 a = st.hip * (8.0 * q[0].w() * q[0].vec());
+    const Vec3 b = st.knee * (8.0 * q[1].w() * q[1].vec());
+    const Vec3 c = joints == 3 ? Vec3(st.end * (8.0 * q[2].w() * q[2].vec())) : Vec3::Zero();
+    const Vec3 knee = knee_pos(st);
+    const Vec3 d1 = (knee - f.hip_pos).normalized(), d2 = (f.end_target - knee).normalized();
+    g[0] = (a - c).dot(axis);
+    g[1] = (a - b).dot(d1);
+    g[2] = (b - c).dot(d2);
+    if (f.has_tip) g[3] = c.dot((f.tip_target - f.end_target).normalized());
+  }
+  State move(const State& st, const double* d) const {
+    const Vec3 knee = knee_pos(st);
+    const Vec3 d1 = (knee - f.hip_pos).normalized(), d2 = (f.end_target - knee).normalized();
+    auto turn = [](double angle, const Vec3& about) {  // the difference steps turn one motion only
+      return angle == 0 ? Quat::Identity() : Quat(Eigen::AngleAxisd(angle, about));
+    };
+    const Quat swivel = turn(d[0], axis);
+    State out;
+    out.hip = (swivel * turn(d[1], d1) * st.hip).normalized();
+    out.knee = (swivel * turn(d[2], d2) * st.knee).normalized();
+    out.end = f.has_tip ? Quat((turn(d[3], (f.tip_target - f.end_target).normalized()) * st.end).normalized())
+                        : Quat(out.knee * st.knee.conjugate() * st.end);  // keeps its local rotation
+    return out;
+  }
+};
+
+}  // namespace
+
+std::optional<TwoBoneLimb> find_two_bone_limb(const Skeleton& s, std::span<const FrameTerm> terms,
+                                              std::span<const JointIndex> variables) {
+  if (variables.size() != 2 && variables.size() != 3) return std::nullopt;
+  TwoBoneLimb limb;
+  int points = 0;
+  for (size_t i = 0; i < terms.size(); ++i) {
+    if (terms[i].kind != TermKind::kPoint) continue;
+    ++points;
+    const JointIndex e = terms[i].joint;
+    const JointIndex k = s.parent(e);
+    if (k == kNoParent) continue;
+    const JointIndex h = s.parent(k);
+    if (h == kNoParent || !contains(variables, h) || !contains(variables, k)) continue;
+    if (s.parent(h) != kNoParent && contains(variables, s.parent(h))) continue;
+    limb.hip = h;
+    limb.knee = k;
+    limb.end = e;
+    limb.end_term = static_cast<int>(i);
+  }
+  if (limb.end == kNoParent || points > 2) return std::nullopt;
+  limb.end_is_variable = contains(variables, limb.end);
+  if (variables.size() != (limb.end_is_variable ? 3u : 2u)) return std::nullopt;
+  if (points == 2) {  // the other point term must be on a child of the end, which then turns
+    for (size_t i = 0; i < terms.size(); ++i) {
+      if (terms[i].kind != TermKind::kPoint || static_cast<int>(i) == limb.end_term) continue;
+      if (s.parent(terms[i].joint) != limb.end || !limb.end_is_variable) return std::nullopt;
+      limb.tip = terms[i].joint;
+      limb.tip_term = static_cast<int>(i);
+    }
+  }
+  return limb;
+}
+
+bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const FrameTerm> terms, double lambda,
+                  std::span<const Quat> initial_rotations, std::span<const Quat> global, std::span<const Vec3> pos,
+                  std::span<Quat> local_rotations, int& out_iterations) {
+  out_iterations = 0;
+  const auto h = static_cast<size_t>(limb.hip), k = static_cast<size_t>(limb.knee), e = static_cast<size_t>(limb.end);
+  LimbProjection f;
+  f.hip_pos = pos[h];
+  const JointIndex p = s.parent(limb.hip);
+  if (p != kNoParent) f.parent_global = global[static_cast<size_t>(p)];
+  f.hip_global = global[h];
+  f.knee_local = local_rotations[k];
+  f.end_local = local_rotations[e];
+  f.thigh = global[h].conjugate() * (pos[k] - pos[h]);
+  f.shin = global[k].conjugate() * (pos[e] - pos[k]);
+  f.knee_start = pos[k];
+  const FrameTerm& end_term = terms[static_cast<size_t>(limb.end_term)];
+  f.end_target = end_term.target;
+  f.has_tip = limb.tip != kNoParent;
+  if (f.has_tip) {
+    f.foot = global[e].conjugate() * (pos[static_cast<size_t>(limb.tip)] - pos[e]);
+    f.tip_target = terms[static_cast<size_t>(limb.tip_term)].target;
+    if (f.foot.norm() == 0 || (f.tip_target - f.end_target).norm() == 0) return false;
+  }
+  if (!(f.thigh.norm() > 0 && f.shin.norm() > 0)) return false;
+  f.init[0] = initial_rotations[h];
+  f.init[1] = initial_rotations[k];
+  f.init[2] = initial_rotations[e];
+
+  // 1. The constrained minimum: the start projected onto the feasible set, then damped
+  // Newton there (LimbManifold). The prior's residuals are large (tens of degrees) and
+  // curved, so Gauss-Newton converges only linearly, as the full solve does; Newton
+  // converges in 2-3 steps.
+  Quat start[3];
+  if (!f.project(start)) return false;  // out of reach
+  const LimbManifold manifold{f, (f.end_target - f.hip_pos).normalized()};
+  LimbManifold::State st{start[0], start[1], start[2]};
+  const int n = manifold.num_params();
+  double cost = manifold.energy(st);
+  if (!std::isfinite(cost)) return false;
+  Eigen::Vector4d g = Eigen::Vector4d::Zero();
+  Eigen::Matrix4d hess = Eigen::Matrix4d::Identity();
+  double mu = 0;
+  for (int it = 0; it < 30; ++it) {
+    ++out_iterations;
+    manifold.gradient(st, g.data());
+    if (g.head(n).lpNorm<Eigen::Infinity>() < 1e-13) break;
+    // Forward differences of the gradient: a Hessian good to ~1e-6 keeps Newton's
+    // convergence fast enough for two or three steps.
+    constexpr double kH = 1e-6;
+    for (int i = 0; i < n; ++i) {
+      double d[4] = {0, 0, 0, 0}, gp[4] = {0, 0, 0, 0};
+      d[i] = kH;
+      manifold.gradient(manifold.move(st, d), gp);
+      for (int j = 0; j < n; ++j) hess(j, i) = (gp[j] - g[j]) / kH;
+    }
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j) hess(i, j) = hess(j, i) = 0.5 * (hess(i, j) + hess(j, i));
+    bool accepted = false;
+    double step_norm = 0;
+    for (int retry = 0; retry < 30 && !accepted; ++retry) {
+      Eigen::Matrix4d damped = hess;
+      for (int i = 0; i < n; ++i) damped(i, i) += mu;
+      const Eigen::LDLT<Eigen::Matrix4d> ldlt(damped);
+      if (ldlt.info() != Eigen::Success || (ldlt.vectorD().array() <= 0).any()) {
+        mu = std::max(1e-6, 4 * mu);
+        continue;
+      }
+      Eigen::Vector4d step = -ldlt.solve(g);
+      for (int i = n; i < 4; ++i) step[i] = 0;
+      const LimbManifold::State trial = manifold.move(st, step.data());
+      const double value = manifold.energy(trial);
+      if (std::isfinite(value) && value < cost) {
+        accepted = true;
+        step_norm = step.lpNorm<Eigen::Infinity>();
+        st = trial;
+        cost = value;
+        mu *= 0.1;
+        if (mu < 1e-9) mu = 0;
+      } else {
+        mu = std::max(1e-6, 4 * mu);
+      }
+    }
+    // Newton near the minimum: a step of 1e-7 leaves an error of about its square.
+    if (!accepted || step_norm < 1e-7) break;
+  }
+  Quat out[3] = {(f.parent_global.conjugate() * st.hip).normalized(), (st.hip.conjugate() * st.knee).normalized(),
+                 f.has_tip ? Quat((st.knee.conjugate() * st.end).normalized()) : f.init[2]};
+
+  // 2. Soft: the penalty minimum lies off the targets by the multipliers over
+  // 2 lambda weight. At the constrained minimum grad P + C^T nu = 0 (C: the point rows'
+  // Jacobian in the local right perturbations of hip, knee, end), so
+  // nu = -(C C^T)^-1 C grad P, the offset c = nu / (2 lambda w) per term, and the pose moves
+  // by the least-norm delta with C delta = c (first order; the offset is ~1e-5 of the leg).
+  if (lambda > 0) {
+    const Vec3 knee = manifold.knee_pos(st);
+    const Vec3 x_joint[3] = {f.hip_pos, knee, f.end_target};
+    const Quat g_joint[3] = {st.hip, st.knee, st.end};
+    const int rows = f.has_tip ? 6 : 3, cols = f.has_tip ? 9 : 6;
+    Eigen::Matrix<double, 6, 9> c = Eigen::Matrix<double, 6, 9>::Zero();
+    for (int r = 0; r < rows / 3; ++r) {
+      const Vec3 x = r == 0 ? f.end_target : f.tip_target;
+      for (int j = 0; j < (r == 0 ? 2 : 3); ++j) {  // d x / d delta_j = -[x - x_j]_x G_j
+        const Mat3 rot = g_joint[j].toRotationMatrix();
+        for (int i = 0; i < 3; ++i) c.block<3, 1>(3 * r, 3 * j + i) = rot.col(i).cross(x - x_joint[j]);
+      }
+    }
+    Eigen::Matrix<double, 9, 1> grad = Eigen::Matrix<double, 9, 1>::Zero();
+    for (int j = 0; j < cols / 3; ++j) {
+      const Quat q = canonical((f.init[j].conjugate() * out[j]).normalized());
+      grad.segment<3>(3 * j) = 8.0 * q.w() * q.vec();
+    }
+    Eigen::Matrix<double, 6, 6> cct = c * c.transpose();
+    const double damping = 1e-12 * cct.trace() / rows;  // the rigid foot makes one row redundant
+    for (int i = 0; i < 6; ++i) cct(i, i) += i < rows ? damping : 1.0;
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(cct);
+    Eigen::Matrix<double, 6, 1> offset = -ldlt.solve(c * grad);  // nu
+    const double tip_weight = f.has_tip ? terms[static_cast<size_t>(limb.tip_term)].weight : 1.0;
+    for (int i = 0; i < rows; ++i) offset[i] /= 2.0 * lambda * (i < 3 ? end_term.weight : tip_weight);
+    const Eigen::Matrix<double, 9, 1> delta = c.transpose() * ldlt.solve(offset);
+    for (int j = 0; j < cols / 3; ++j) out[j] = (out[j] * so3_exp(delta.segment<3>(3 * j))).normalized();
+  }
+
+  for (const Quat& q : out)
+    if (!std::isfinite(q.w()) || !std::isfinite(q.x()) || !std::isfinite(q.y()) || !std::isfinite(q.z()))
+      return false;
+  local_rotations[h] = out[0];
+  local_rotations[k] = out[1];
+  if (limb.end_is_variable) local_rotations[e] = out[2];
+  return true;
+}
+
+}  // namespace motionmill

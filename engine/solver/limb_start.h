@@ -1,0 +1,63 @@
+#pragma once
+// A feasible start for the solver on two-bone limbs (issue 7: the plants that creep).
+//
+// A foot plant holds the ankle (and, for a rigid foot, the toe) on targets while the prior
+// pulls the leg towards the transferred pose. With the penalty 1e6 times stiffer than the
+// prior, Gauss-Newton moves along the curved set of poses that meet the targets in tiny
+// steps when the leg is nearly straight (20-100 iterations). Here that set is written out
+// in closed form and the prior is minimised on it, where the problem is small and well
+// conditioned:
+//   knee   on the circle of points at the thigh's length from the hip and the shin's from
+//          the end target: angle phi (0 = the start pose's knee plane);
+//   hip    the start's world rotation turned to point the thigh at the knee, then twisted
+//          about the thigh by alpha;
+//   knee   likewise for the shin (twist gamma);
+//   end    with a tip term (the toe of a rigid foot), the same for the foot bone (beta);
+//          without one, the end keeps its input rotation (its prior optimum).
+// Every pose of this family meets the point targets exactly (the tip up to the length the
+// targets disagree with the bone), and the family covers all of them near the start, so
+// its prior minimum is the constrained minimum: the solver's penalty optimum is within
+// O(1 / (lambda weight)) of it and Levenberg-Marquardt only polishes.
+//
+// The limb is recognised from the group's terms and variables (solve_frame's group): the
+// variables are exactly {hip, knee} or {hip, knee, end}, a point term on `end` (a child of
+// knee, a grandchild of hip), optionally a point term on `tip` (a child of end), and any
+// number of one-sided terms on end or tip. Anything else (a hand whose chain reaches the
+// spine, a toe planted alone) is not a limb and keeps the plain solve.
+
+#include <optional>
+#include <span>
+
+#include "engine/constraints/frame_term.h"
+#include "engine/core/types.h"
+#include "engine/skeleton/skeleton.h"
+
+namespace motionmill {
+
+struct TwoBoneLimb {
+  JointIndex hip = kNoParent, knee = kNoParent, end = kNoParent;
+  JointIndex tip = kNoParent;  // kNoParent: no tip term
+  int end_term = -1, tip_term = -1;  // indices into the terms
+  bool end_is_variable = false;
+};
+
+// The limb of a group (terms and their variables in index order), or nullopt.
+std::optional<TwoBoneLimb> find_two_bone_limb(const Skeleton& skeleton, std::span<const FrameTerm> terms,
+                                              std::span<const JointIndex> variables);
+
+// Writes into `local_rotations` (entries hip, knee, and end when it is a variable) the
+// minimum, near the start, of
+//   lambda < 0 (hard):  the prior over the poses that meet the limb's point targets;
+//   lambda >= 0 (soft): prior + lambda * (weight_end |x_end - target|^2 + weight_tip |...|^2),
+//                       the family extended by shifts of the two targets (exact in them).
+// `initial_rotations`: the prior's pose. `global_rotations` / `positions`: forward
+// kinematics of `local_rotations` on input (read for the hip's parent, the hip and the
+// bone vectors). One-sided terms are not seen (the caller compares full objectives).
+// Returns false and leaves `local_rotations` untouched when the end target is out of
+// reach (not strictly between |thigh - shin| and thigh + shin), or the iterations reach
+// the edge of reach or a non-finite pose. `out_iterations`: iterations done.
+bool limb_minimum(const Skeleton& skeleton, const TwoBoneLimb& limb, std::span<const FrameTerm> terms,
+                  double lambda, std::span<const Quat> initial_rotations, std::span<const Quat> global_rotations,
+                  std::span<const Vec3> positions, std::span<Quat> local_rotations, int& out_iterations);
+
+}  // namespace motionmill

@@ -1,0 +1,230 @@
+// The feasible start for planted legs (engine/solver/limb_start.h): which groups it takes,
+// that its poses meet the targets exactly, that they are minima (KKT on the feasible set;
+// the plain solver started there finds nothing lower), and what it does out of reach.
+#include "engine/solver/limb_start.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "engine/kinematics/fk.h"
+#include "engine/math/so3.h"
+#include "engine/solver/solve_frame.h"
+#include "tests/engine/solver/solver_test_util.h"
+
+namespace motionmill {
+namespace {
+
+using test::above_term;
+using test::point_term;
+
+// pelvis(0) -> hip(1) -> knee(2) -> ankle(3) -> toe(4); pelvis -> other hip(5) -> other knee(6).
+Skeleton make_legs() {
+  SkeletonDesc d;
+  d.joints.push_back({"pelvis", "", Vec3::Zero(), {}});
+  d.joints.push_back({"hip", "pelvis", Vec3(0.1, 0, 0), {}});
+  d.joints.push_back({"knee", "hip", Vec3(0, -0.45, 0.01), {}});
+  d.joints.push_back({"ankle", "knee", Vec3(0, -0.42, -0.02), {}});
+  d.joints.push_back({"toe", "ankle", Vec3(0, -0.05, 0.15), {}});
+  d.joints.push_back({"hip2", "pelvis", Vec3(-0.1, 0, 0), {}});
+  d.joints.push_back({"knee2", "hip2", Vec3(0, -0.45, 0), {}});
+  return std::move(build_skeleton(d)).value();
+}
+
+// A bent, twisted pose (the prior) and its forward kinematics.
+struct LegPose {
+  Skeleton s = make_legs();
+  std::vector<Quat> rot;
+  std::vector<Quat> global;
+  std::vector<Vec3> pos;
+  explicit LegPose(double scale = 1.0) {
+    rot = {Quat(Eigen::AngleAxisd(0.2, Vec3(0, 1, 0))),
+           so3_exp(scale * Vec3(-0.5, 0.2, 0.1)),
+           so3_exp(scale * Vec3(0.9, 0.05, -0.1)),
+           so3_exp(scale * Vec3(-0.3, 0.1, 0.2)),
+           Quat::Identity(),
+           so3_exp(Vec3(0.2, 0, 0)),
+           Quat::Identity()};
+    refresh();
+  }
+  void refresh() {
+    global.resize(rot.size());
+    pos.resize(rot.size());
+    forward_kinematics_frame(s, rot, Vec3(0, 1, 0), {}, global, pos);
+  }
+};
+
+FrameTerm leg_term(FrameTerm t) {
+  t.chain_root = 1;  // the hip, as ClipConstraints sets for foot joints
+  return t;
+}
+
+double prior(const std::vector<Quat>& init, const std::vector<Quat>& rot) {
+  double p = 0;
+  for (size_t k = 0; k < rot.size(); ++k)
+    p += (rot[k].toRotationMatrix() - init[k].toRotationMatrix()).squaredNorm();
+  return p;
+}
+
+TEST(FindTwoBoneLimb, RecognisesPlantedLegsOnly) {
+  const Skeleton s = make_legs();
+  const std::vector<JointIndex> hip_knee = {1, 2}, hip_knee_ankle = {1, 2, 3}, spine = {0, 1, 2};
+  const FrameTerm ankle = leg_term(point_term(3, Vec3::Zero()));
+  const FrameTerm toe = leg_term(point_term(4, Vec3::Zero()));
+  const FrameTerm toe_floor = leg_term(above_term(4, Vec3::UnitY(), 0));
+
+  const std::vector<FrameTerm> rigid_foot = {ankle, toe, toe_floor};
+  auto limb = find_two_bone_limb(s, rigid_foot, hip_knee_ankle);
+  ASSERT_TRUE(limb.has_value());
+  EXPECT_EQ(limb->hip, 1);
+  EXPECT_EQ(limb->knee, 2);
+  EXPECT_EQ(limb->end, 3);
+  EXPECT_EQ(limb->tip, 4);
+  EXPECT_EQ(limb->end_term, 0);
+  EXPECT_EQ(limb->tip_term, 1);
+  EXPECT_TRUE(limb->end_is_variable);
+
+  const std::vector<FrameTerm> ankle_only = {ankle};
+  limb = find_two_bone_limb(s, ankle_only, hip_knee);
+  ASSERT_TRUE(limb.has_value());
+  EXPECT_EQ(limb->tip, kNoParent);
+  EXPECT_FALSE(limb->end_is_variable);
+
+  const std::vector<FrameTerm> ankle_and_toe_floor = {ankle, toe_floor};  // the floor turns the ankle too
+  limb = find_two_bone_limb(s, ankle_and_toe_floor, hip_knee_ankle);
+  ASSERT_TRUE(limb.has_value());
+  EXPECT_EQ(limb->tip, kNoParent);
+  EXPECT_TRUE(limb->end_is_variable);
+
+  const std::vector<FrameTerm> toe_only = {toe};  // three bones, one point: not two-bone
+  EXPECT_FALSE(find_two_bone_limb(s, toe_only, hip_knee_ankle).has_value());
+  FrameTerm free_ankle = ankle;
+  free_ankle.chain_root = kNoParent;  // the pelvis may turn too
+  const std::vector<FrameTerm> whole_body = {free_ankle};
+  EXPECT_FALSE(find_two_bone_limb(s, whole_body, spine).has_value());
+  const std::vector<FrameTerm> floors_only = {toe_floor};
+  EXPECT_FALSE(find_two_bone_limb(s, floors_only, hip_knee_ankle).has_value());
+  const std::vector<FrameTerm> two_on_ankle = {ankle, ankle};
+  EXPECT_FALSE(find_two_bone_limb(s, two_on_ankle, hip_knee).has_value());
+}
+
+// Hard mode: the targets are met to rounding, and the prior's gradient is in the row
+// space of the constraint Jacobian (KKT: no feasible direction lowers it).
+TEST(LimbMinimum, HardMeetsTheTargetsAtAConstrainedMinimum) {
+  for (const double scale : {0.3, 1.0, 1.6}) {
+    LegPose leg(scale);
+    const Vec3 ankle_target = leg.pos[3] + Vec3(0.05, 0.12, -0.04);
+    const Vec3 toe_target = ankle_target + (Quat(Eigen::AngleAxisd(0.3, Vec3::UnitY())) * (leg.pos[4] - leg.pos[3]));
+    const std::vector<FrameTerm> terms = {leg_term(point_term(3, ankle_target)), leg_term(point_term(4, toe_target))};
+    const std::vector<JointIndex> vars = {1, 2, 3};
+    const auto limb = find_two_bone_limb(leg.s, terms, vars);
+    ASSERT_TRUE(limb.has_value());
+    std::vector<Quat> rot = leg.rot;
+    int iterations = 0;
+    ASSERT_TRUE(limb_minimum(leg.s, *limb, terms, -1.0, leg.rot, leg.global, leg.pos, rot, iterations));
+    EXPECT_GE(iterations, 1);
+    EXPECT_LE(iterations, 10);
+    for (size_t k : {0u, 4u, 5u, 6u}) EXPECT_EQ(rot[k].coeffs(), leg.rot[k].coeffs()) << "joint " << k;
+    std::vector<Quat> g(rot.size());
+    std::vector<Vec3> p(rot.size());
+    forward_kinematics_frame(leg.s, rot, Vec3(0, 1, 0), {}, g, p);
+    EXPECT_LT((p[3] - ankle_target).norm(), 1e-12);
+    EXPECT_LT((p[4] - toe_target).norm(), 1e-12);
+    for (const Quat& q : rot) EXPECT_NEAR(q.norm(), 1.0, 1e-14);
+
+    // KKT: the prior gradient (dP/d delta_k = 8 w v of init^-1 R, right perturbations)
+    // minus its projection onto the rows of C leaves nothing.
+    Eigen::VectorXd e(6);
+    Eigen::MatrixXd c(6, 3 * 7 + 3);
+    constraint_jacobian(leg.s, terms, g, p, e, c);
+    Eigen::VectorXd grad = Eigen::VectorXd::Zero(3 * 7 + 3);
+    for (int k = 1; k <= 3; ++k) {
+      const Quat q = canonical(leg.rot[static_cast<size_t>(k)].conjugate() * rot[static_cast<size_t>(k)]);
+      grad.segment<3>(3 * k) = 8.0 * q.w() * q.vec();
+    }
+    const Eigen::MatrixXd cv = c(Eigen::all, Eigen::seq(3, 11));  // the variables' columns
+    const Eigen::VectorXd gv = grad.segment(3, 9);
+    const Eigen::VectorXd nu = (cv * cv.transpose()).completeOrthogonalDecomposition().solve(-cv * gv);
+    EXPECT_LT((gv + cv.transpose() * nu).norm(), 1e-7 * std::max(1.0, gv.norm())) << "scale " << scale;
+    EXPECT_GT(gv.norm(), 1e-3);  // the targets do pull: the test is not trivially at the prior
+  }
+}
+
+// Soft mode: the plain Levenberg-Marquardt started at the limb's pose, run to a far
+// tighter tolerance, finds no meaningfully lower objective.
+TEST(LimbMinimum, SoftIsThePenaltyMinimum) {
+  LegPose leg;
+  const Vec3 ankle_target = leg.pos[3] + Vec3(0.02, 0.2, 0.05);
+  const Vec3 toe_target = ankle_target + (leg.pos[4] - leg.pos[3]);
+  std::vector<FrameTerm> terms = {leg_term(point_term(3, ankle_target, 1000)),
+                                  leg_term(point_term(4, toe_target, 1000)),
+                                  leg_term(above_term(4, Vec3::UnitY(), -10.0, 1000))};  // never active
+  SolverOptions opt;
+  SolveWorkspace ws(leg.s, count_rows(terms));
+  std::vector<Quat> with_limb = leg.rot;
+  Vec3 root(0, 1, 0);
+  SolveReport r;
+  ASSERT_TRUE(solve_frame(leg.s, terms, opt, with_limb, root, {}, ws, r).ok());
+  EXPECT_TRUE(r.converged);
+  EXPECT_LE(r.iterations, 10);
+
+  SolverOptions tight;
+  tight.limb_start = false;
+  tight.tolerance = 1e-15;
+  tight.max_iterations = 5000;
+  std::vector<Quat> polished = leg.rot;
+  SolveReport rt;
+  ASSERT_TRUE(solve_frame(leg.s, terms, tight, polished, root, {}, ws, rt, with_limb).ok());
+  EXPECT_LE(r.final_cost - rt.final_cost, 1e-9 * rt.final_cost);
+  for (size_t k = 0; k < polished.size(); ++k) EXPECT_LT(angle_between(polished[k], with_limb[k]), 1e-5) << k;
+  // And the plain solve from the transfer does not reach a lower minimum either.
+  std::vector<Quat> plain = leg.rot;
+  SolveReport rp;
+  ASSERT_TRUE(solve_frame(leg.s, terms, tight, plain, root, {}, ws, rp).ok());
+  EXPECT_LE(r.final_cost, rp.final_cost * (1 + 1e-9));
+}
+
+// Hard mode through solve_frame: the limb's pose is the answer when it meets the targets.
+TEST(LimbMinimum, HardSolveMatchesTheAugmentedLagrangian) {
+  LegPose leg;
+  const Vec3 ankle_target = leg.pos[3] + Vec3(-0.03, 0.15, 0.02);
+  const std::vector<FrameTerm> terms = {leg_term(point_term(3, ankle_target, 1000))};
+  SolverOptions hard;
+  hard.mode = SolverOptions::Mode::kHard;
+  SolveWorkspace ws(leg.s, count_rows(terms));
+  Vec3 root(0, 1, 0);
+  std::vector<Quat> with_limb = leg.rot, plain = leg.rot;
+  SolveReport r, rp;
+  ASSERT_TRUE(solve_frame(leg.s, terms, hard, with_limb, root, {}, ws, r).ok());
+  hard.limb_start = false;
+  ASSERT_TRUE(solve_frame(leg.s, terms, hard, plain, root, {}, ws, rp).ok());
+  EXPECT_TRUE(r.converged);
+  EXPECT_LE(r.max_residual, 1e-10);
+  ASSERT_TRUE(rp.converged);
+  EXPECT_LT(r.iterations, rp.iterations);
+  EXPECT_NEAR(prior(leg.rot, with_limb), prior(leg.rot, plain), 1e-8);
+  for (size_t k = 0; k < plain.size(); ++k) EXPECT_LT(angle_between(plain[k], with_limb[k]), 1e-4) << k;
+}
+
+TEST(LimbMinimum, OutOfReachLeavesThePoseAlone) {
+  LegPose leg;
+  const std::vector<FrameTerm> terms = {leg_term(point_term(3, leg.pos[1] + Vec3(0, -0.9, 0)))};  // leg 0.87 long
+  const std::vector<JointIndex> vars = {1, 2};
+  const auto limb = find_two_bone_limb(leg.s, terms, vars);
+  ASSERT_TRUE(limb.has_value());
+  std::vector<Quat> rot = leg.rot;
+  int iterations = 0;
+  EXPECT_FALSE(limb_minimum(leg.s, *limb, terms, -1.0, leg.rot, leg.global, leg.pos, rot, iterations));
+  for (size_t k = 0; k < rot.size(); ++k) EXPECT_EQ(rot[k].coeffs(), leg.rot[k].coeffs());
+  // The solver then still does what it can: the leg straight towards the target.
+  SolverOptions opt;
+  SolveWorkspace ws(leg.s, 3);
+  Vec3 root(0, 1, 0);
+  SolveReport r;
+  ASSERT_TRUE(solve_frame(leg.s, terms, opt, rot, root, {}, ws, r).ok());
+  EXPECT_LT(r.final_cost, r.initial_cost);
+}
+
+}  // namespace
+}  // namespace motionmill

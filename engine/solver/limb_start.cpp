@@ -201,21 +201,34 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
   Eigen::Vector4d g = Eigen::Vector4d::Zero();
   Eigen::Matrix4d hess = Eigen::Matrix4d::Identity();
   double mu = 0;
+  Eigen::Vector4d last_step = Eigen::Vector4d::Zero(), last_g = Eigen::Vector4d::Zero();
+  bool have_hessian = false;
   for (int it = 0; it < 30; ++it) {
     ++out_iterations;
     manifold.gradient(st, g.data());
     if (g.head(n).lpNorm<Eigen::Infinity>() < 1e-13) break;
-    // Forward differences of the gradient: a Hessian good to ~1e-6 keeps Newton's
-    // convergence fast enough for two or three steps.
-    constexpr double kH = 1e-6;
-    for (int i = 0; i < n; ++i) {
-      double d[4] = {0, 0, 0, 0}, gp[4] = {0, 0, 0, 0};
-      d[i] = kH;
-      manifold.gradient(manifold.move(st, d), gp);
-      for (int j = 0; j < n; ++j) hess(j, i) = (gp[j] - g[j]) / kH;
+    // After the first step, a BFGS update of the Hessian from the gradient change along the
+    // step (superlinear from an accurate start; the coordinates turn a little with the
+    // state, which the update absorbs). Otherwise (first step, or curvature that the
+    // update cannot take) forward differences of the gradient, good to ~1e-6.
+    const Eigen::Vector4d y = g - last_g;
+    const double sy = last_step.dot(y);
+    if (have_hessian && sy > 1e-12 * last_step.squaredNorm() * std::max(1.0, hess.diagonal().head(n).maxCoeff())) {
+      const Eigen::Vector4d hs = hess * last_step;
+      hess += y * y.transpose() / sy - hs * hs.transpose() / last_step.dot(hs);
+    } else {
+      constexpr double kH = 1e-6;
+      for (int i = 0; i < n; ++i) {
+        double d[4] = {0, 0, 0, 0}, gp[4] = {0, 0, 0, 0};
+        d[i] = kH;
+        manifold.gradient(manifold.move(st, d), gp);
+        for (int j = 0; j < n; ++j) hess(j, i) = (gp[j] - g[j]) / kH;
+      }
+      for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j) hess(i, j) = hess(j, i) = 0.5 * (hess(i, j) + hess(j, i));
+      have_hessian = true;
     }
-    for (int i = 0; i < n; ++i)
-      for (int j = i + 1; j < n; ++j) hess(i, j) = hess(j, i) = 0.5 * (hess(i, j) + hess(j, i));
+    last_g = g;
     bool accepted = false;
     double step_norm = 0;
     for (int retry = 0; retry < 30 && !accepted; ++retry) {
@@ -233,6 +246,7 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
       if (std::isfinite(value) && value < cost) {
         accepted = true;
         step_norm = step.lpNorm<Eigen::Infinity>();
+        last_step = step;
         st = trial;
         cost = value;
         mu *= 0.1;
@@ -241,7 +255,7 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
         mu = std::max(1e-6, 4 * mu);
       }
     }
-    // Newton near the minimum: a step of 1e-7 leaves an error of about its square.
+    // Near the minimum a step of 1e-7 leaves an error of about its square.
     if (!accepted || step_norm < 1e-7) break;
   }
   Quat out[3] = {(f.parent_global.conjugate() * st.hip).normalized(), (st.hip.conjugate() * st.knee).normalized(),

@@ -730,7 +730,8 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
 
 namespace {
 
-// Term groups that share no variable (union-find over the joints each term may rotate):
+// Term groups that share no variable and where no term hangs below another group's
+// variable (union-find over the joints each term may rotate and the joints above it):
 // the objective is a sum over groups, so each is its own smaller problem with its own
 // convergence (one foot's plant does not keep iterating because the other creeps).
 // Writes the terms grouped into `grouped` and each group's end into `group_end`.
@@ -747,8 +748,12 @@ void group_terms(const Skeleton& s, std::span<const FrameTerm> terms, bool share
     }
     return i;
   };
+  auto unite = [&](int i, int j) {
+    const int a = find(i), b = find(j);
+    leader[static_cast<size_t>(std::max(a, b))] = std::min(a, b);
+  };
   std::fill(owner.begin(), owner.end(), -1);
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n; ++i) {  // terms that may turn the same joint
     leader[static_cast<size_t>(i)] = shared_root ? 0 : i;  // the root translation joins every term
     const FrameTerm& t = terms[static_cast<size_t>(i)];
     for (JointIndex k = s.parent(t.joint); k != kNoParent; k = s.parent(k)) {
@@ -756,10 +761,17 @@ void group_terms(const Skeleton& s, std::span<const FrameTerm> terms, bool share
       if (o < 0) {
         o = i;
       } else {
-        const int a = find(i), b = find(o);
-        leader[static_cast<size_t>(std::max(a, b))] = std::min(a, b);
+        unite(i, o);
       }
       if (k == t.chain_root) break;
+    }
+  }
+  // A term whose joint hangs below another term's variable moves with it (a foot held by its
+  // leg alone still swings when a hand's chain turns the hips): one problem.
+  for (int i = 0; i < n; ++i) {
+    for (JointIndex k = s.parent(terms[static_cast<size_t>(i)].joint); k != kNoParent; k = s.parent(k)) {
+      const int o = owner[static_cast<size_t>(k)];
+      if (o >= 0) unite(i, o);
     }
   }
   grouped.clear();

@@ -21,9 +21,12 @@
 // strict ancestors of j only). Prior residual 2 sqrt(2) vec(q), q = canonical(R_k^-1 R^_k),
 // since ||R^ - R||_F^2 = 8 sin^2(theta / 2); its Jacobian is sqrt(2) (w I + [vec q]_x).
 //
-// Terms that share no variable (e.g. one plant per leg, each limited to its leg) are
-// solved as separate problems, in order of their first term: the objective is their sum,
-// and each stops on its own (the report: iterations of the slowest, costs summed).
+// Terms that share no variable, and none of whose joints hangs below another's variable
+// (e.g. one plant per leg, each limited to its leg), are solved as separate problems, in
+// order of their first term: the objective is their sum, and each stops on its own (the
+// report: iterations of the slowest, costs summed).
+// A planted leg (limb_start.h) starts from the exact minimum over the poses that meet its
+// targets; when no one-sided term is active there, that pose is the result.
 // Only the variables and constrained joints are re-posed per step (FK of the moving joints).
 //
 // Determinism: the result depends only on the frame's own inputs. No allocation: all

@@ -289,6 +289,30 @@ TEST(SolveFrame, TermsThatShareNoJointAreSolvedAsSeparateProblems) {
   EXPECT_GT(angle_between(joint[0], Quat::Identity()), 1e-4);
 }
 
+TEST(SolveFrame, ATermBelowAnotherTermsVariableIsSolvedWithIt) {
+  // The left foot's chain stops at its hip, but the right foot's may turn the hips (the
+  // root), which carry the left leg: solving the left foot first and then turning the hips
+  // would drag it off its target. The two must be one problem.
+  const Skeleton s = two_legs();
+  std::vector<Quat> rot(7, Quat::Identity());
+  rot[2] = so3_exp(Vec3(0.4, 0, 0));
+  FrameTerm left = point_term(3, Vec3(0.2, 0.25, 0.3), 1000), right = point_term(6, Vec3(-0.4, 0.3, -0.3), 1000);
+  left.chain_root = 1;
+  for (const bool right_first : {false, true}) {
+    const std::vector<FrameTerm> terms = right_first ? std::vector<FrameTerm>{right, left} : std::vector<FrameTerm>{left, right};
+    SolverOptions opt;
+    SolveWorkspace ws(s, count_rows(terms));
+    std::vector<Quat> out = rot;
+    Vec3 root(0, 1, 0);
+    SolveReport r;
+    ASSERT_TRUE(solve_frame(s, terms, opt, out, root, {}, ws, r).ok());
+    EXPECT_GT(angle_between(out[0], Quat::Identity()), 1e-3);  // the right foot did turn the hips
+    const std::vector<Vec3> p = test::positions_of(s, out, root);
+    EXPECT_LT((p[3] - left.target).norm(), 1e-4) << "right first " << right_first;
+    EXPECT_LT((p[6] - right.target).norm(), 1e-4) << "right first " << right_first;
+  }
+}
+
 TEST(SolveFrame, AWarmStartNearTheSolutionConvergesFasterToTheSameObjective) {
   ArmFrame f;
   const Vec3 goal(0.6, 1.2, 0.3);

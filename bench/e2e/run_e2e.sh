@@ -5,9 +5,12 @@
 # the ratios hold on a loaded machine; absolute frames/s do not.
 #
 # Usage: bench/e2e/run_e2e.sh [--frames N] [--quick] [--clips C] [--threads "1 2"]
-#                             [--no-peer] [--peer-solve-limit N] [--keep DIR]
+#                             [--repeat R] [--no-peer] [--peer-solve-limit N] [--keep DIR]
 #   --frames N   library size in frames (default 1000000; --quick: 100000)
 #   --clips C    number of clips (default 200), each N / C frames
+#   --repeat R   R rounds of (a)-(e) at every thread count, interleaved; each figure is the
+#                round with the most frames/s (a neighbour on this VM only ever slows a run
+#                down, so the best of R is the least disturbed); default 1
 #   --no-peer    skip the Python peer (bench/peers/retarget_numpy.py)
 #   --keep DIR   copy the run reports and the generated job files to DIR
 # Binaries: $MOTIONMILL_BUILD (default <repo>/build/release): tools/motionmill and
@@ -34,6 +37,7 @@ clips=200
 threads_list="1 2"
 peer=1
 peer_limit=2000
+repeat=1
 keep=""
 quick=0
 while [[ $# -gt 0 ]]; do
@@ -42,6 +46,7 @@ while [[ $# -gt 0 ]]; do
     --quick) quick=1; shift ;;
     --clips) clips="$2"; shift 2 ;;
     --threads) threads_list="$2"; shift 2 ;;
+    --repeat) repeat="$2"; shift 2 ;;
     --no-peer) peer=0; shift ;;
     --peer-solve-limit) peer_limit="$2"; shift 2 ;;
     --keep) keep="$2"; shift 2 ;;
@@ -52,6 +57,9 @@ done
 if [[ $quick -eq 1 && $frames -eq 1000000 ]]; then frames=100000; fi
 if ! [[ "$frames" =~ ^[0-9]+$ && "$clips" =~ ^[0-9]+$ ]] || (( clips < 1 || frames < clips )); then
   echo "run_e2e.sh: --frames and --clips must be integers with frames >= clips >= 1" >&2; exit 2
+fi
+if ! [[ "$repeat" =~ ^[0-9]+$ ]] || (( repeat < 1 )); then
+  echo "run_e2e.sh: --repeat must be an integer >= 1" >&2; exit 2
 fi
 
 mm="$build/tools/motionmill"
@@ -140,19 +148,27 @@ json_get() {
 kv() { tr ' ' '\n' <<< "$1" | sed -n "s/^$2=//p"; }
 
 declare -A fps rss
-for t in $threads_list; do
-  echo "== threads $t"
-  line="$("$parse_only" --threads "$t" "$tmp/lib")"
-  echo "(a) $line"
-  fps[a$t]="$(kv "$line" frames_per_second)"; rss[a$t]="$(kv "$line" peak_rss_bytes)"
-  for run in b c d e; do
-    rc=0
-    "$mm" run "$tmp/$run.toml" --threads "$t" --report "$tmp/reports/$run$t.json" --overwrite --quiet || rc=$?
-    if [[ $rc -ne 0 ]]; then echo "run_e2e.sh: motionmill run ($run, $t threads) exited with $rc" >&2; exit 1; fi
-    fps[$run$t]="$(json_get "$tmp/reports/$run$t.json" frames_per_second)"
-    rss[$run$t]="$(json_get "$tmp/reports/$run$t.json" peak_rss_bytes)"
-    echo "($run) frames/s ${fps[$run$t]} peak_rss ${rss[$run$t]} ($(du -sb "$tmp/out/$run.h5" | cut -f1) bytes written)"
-    rm -f "$tmp/out/$run.h5"
+# keep KEY FPS RSS: the round with the most frames/s, and the largest peak RSS.
+keep_best() {
+  if [[ -z "${fps[$1]:-}" ]] || awk -v a="$2" -v b="${fps[$1]}" 'BEGIN { exit !(a > b) }'; then fps[$1]="$2"; fi
+  if [[ -z "${rss[$1]:-}" ]] || (( $3 > ${rss[$1]} )); then rss[$1]="$3"; fi
+}
+for round in $(seq 1 "$repeat"); do
+  for t in $threads_list; do
+    echo "== threads $t (round $round of $repeat)"
+    line="$("$parse_only" --threads "$t" "$tmp/lib")"
+    echo "(a) $line"
+    keep_best "a$t" "$(kv "$line" frames_per_second)" "$(kv "$line" peak_rss_bytes)"
+    for run in b c d e; do
+      rc=0
+      "$mm" run "$tmp/$run.toml" --threads "$t" --report "$tmp/reports/$run$t.json" --overwrite --quiet || rc=$?
+      if [[ $rc -ne 0 ]]; then echo "run_e2e.sh: motionmill run ($run, $t threads) exited with $rc" >&2; exit 1; fi
+      f="$(json_get "$tmp/reports/$run$t.json" frames_per_second)"
+      r="$(json_get "$tmp/reports/$run$t.json" peak_rss_bytes)"
+      echo "($run) frames/s $f peak_rss $r ($(du -sb "$tmp/out/$run.h5" | cut -f1) bytes written)"
+      keep_best "$run$t" "$f" "$r"
+      rm -f "$tmp/out/$run.h5"
+    done
   done
 done
 
@@ -173,6 +189,7 @@ ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0 && a != "") printf "%.2f", 
 mb() { awk -v a="$1" 'BEGIN { if (a != "") printf "%.0f", a / 1048576; else printf "-" }'; }
 first="${threads_list%% *}"; last="${threads_list##* }"
 echo
+[[ $repeat -gt 1 ]] && echo "(best of $repeat rounds)"
 echo "| run | threads | frames/s | / parse-only (a) | / unconstrained (b) | speedup vs $first thread | peak RSS MiB |"
 echo "|---|---|---|---|---|---|---|"
 for run in a b c d e; do

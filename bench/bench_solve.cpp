@@ -9,10 +9,13 @@
 // iteration is one full solve. Items = solved frames, so items_per_second is solved
 // frames/s. Counters: iterations (solver iterations per solve), E0 / E (initial and final
 // objective): GD "to the same objective" means its E reaches LM's.
-// BM_RefineClipFeet/0|1: refine_clip over the whole walk with its detected contacts, soft
-// (the job default, as the end-to-end contacts run) or hard (as
-// configs/jobs/feet_cmu_walk.toml); warm starts within 64-frame chunks; items =
-// constrained frames.
+// The plant frame goes through the limb start (engine/solver/limb_start.h) with LM; GD
+// never does (the baseline).
+// BM_RefineClipFeet/0|1|2: refine_clip over the whole walk with its detected contacts, soft
+// (the job default, as the end-to-end contacts run), hard (as
+// configs/jobs/feet_cmu_walk.toml), or soft without the limb start (the plain
+// warm-started LM, for the ratio in the same run); warm starts within 256-frame chunks;
+// items = constrained frames.
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -148,10 +151,12 @@ void BM_RefineClipFeet(benchmark::State& state) {
   const long long frames = c->clip.transfer.num_frames();
   long long constrained = 0;
   for (long long f = 0; f < frames; ++f) constrained += all->active(f) ? 1 : 0;
-  // Arg 0: soft (the job default, what the end-to-end contacts run uses); 1: hard.
+  // Arg 0: soft (the job default, what the end-to-end contacts run uses); 1: hard;
+  // 2: soft without the limb start (plain warm-started LM, the solver before it).
   SolverOptions options;
   if (state.range(0) == 1) options.mode = SolverOptions::Mode::kHard;
-  state.SetLabel(state.range(0) == 1 ? "hard" : "soft");
+  options.limb_start = state.range(0) != 2;
+  state.SetLabel(state.range(0) == 1 ? "hard" : state.range(0) == 2 ? "soft, no limb start" : "soft");
   std::vector<SolveReport> reports(static_cast<size_t>(frames));
   Motion refined = c->clip.transfer;
   for (auto _ : state) {
@@ -179,7 +184,7 @@ BENCHMARK(BM_SolveFrame)
     ->Args({1, 1, 100})
     ->Args({1, 1, 20000})
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_RefineClipFeet)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RefineClipFeet)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace motionmill::bench

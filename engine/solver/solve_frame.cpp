@@ -667,7 +667,9 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
   const bool hard = options.mode == SolverOptions::Mode::kHard;
   int limb_iterations = 0;
   bool limb_solved = false;
-  if (options.limb_start && !options.solve_root_translation) {
+  // Levenberg-Marquardt only: gradient descent stays the seed's method, the baseline.
+  if (options.limb_start && options.method == SolverOptions::Method::kLevenbergMarquardt &&
+      !options.solve_root_translation) {
     if (const std::optional<TwoBoneLimb> limb = find_two_bone_limb(skeleton, terms, ws.active_)) {
       p.fk(ws.rot_cur_, p.t_cur);
       for (JointIndex k : ws.active_) ws.rot_trial_[static_cast<size_t>(k)] = ws.rot_cur_[static_cast<size_t>(k)];

@@ -19,8 +19,10 @@ struct SolverOptions {
   // Hard mode: stop the outer loop once every residual is below this (length units).
   double residual_tolerance = 1e-10;
   int max_outer_iterations = 50;  // hard mode multiplier updates
-  // Start two-bone limb groups (a planted leg) from the prior minimum over the poses that
-  // meet their point targets (limb_start.h), when that lowers the objective.
+  // Levenberg-Marquardt: start two-bone limb groups (a planted leg) from the prior minimum
+  // over the poses that meet their point targets (limb_start.h) when that lowers the
+  // objective; with no one-sided term active there, that is the result. Not with gradient
+  // descent (the seed's method, kept as the baseline) or solve_root_translation.
   bool limb_start = true;
 };
 

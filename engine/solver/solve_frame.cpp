@@ -205,11 +205,6 @@ struct SolveFrameAccess {
   double translation_weight = 0;
   Vec3 t_init = Vec3::Zero(), t_cur = Vec3::Zero(), t_trial = Vec3::Zero();
 
-  // Full forward kinematics, once per solve: joints outside ws.moving_ keep these.
-  void fk_all(std::span<const Quat> rot, const Vec3& t) {
-    forward_kinematics_frame(s, rot, t, local_t, ws.global_, ws.pos_);
-  }
-
   // Forward kinematics of the joints the iterations read (ws.moving_: the variables and
   // the constrained joints, parents first); every other joint is fixed during a solve.
   void fk(std::span<const Quat> rot, const Vec3& t) {
@@ -642,7 +637,9 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
   ws.shift_.head(p.rows).setZero();
   ws.jac_.topLeftCorner(p.rows, p.num_vars).setZero();  // fill_rows writes the same blocks every step
 
-  p.fk_all(ws.rot_cur_, p.t_cur);
+  // ws.global_ / ws.pos_ hold the FK of local_rotations (solve_frame runs it once per frame;
+  // every group leaves them so: its last FK is of its result, and no other group reads the
+  // joints it moves).
   double cost = p.cost_at(ws.rot_cur_, p.t_cur, false);
   out_report.initial_cost = cost;
   out_report.final_cost = cost;
@@ -802,6 +799,7 @@ Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, c
   if (terms.empty()) return {};
   group_terms(skeleton, terms, options.solve_root_translation, ws.grouped_, ws.group_end_, ws.owner_,
               ws.leader_);
+  forward_kinematics_frame(skeleton, local_rotations, root_translation, local_translations, ws.global_, ws.pos_);
   // Iterations of the slowest group (the groups would run side by side); costs summed.
   int begin = 0;
   for (const int end : ws.group_end_) {

@@ -66,8 +66,8 @@ struct LimbProjection {
 //   thigh   the hip turns about the thigh, the knee's world rotation stays;
 //   shin    the knee turns about the shin, the end's world rotation stays;
 //   foot    (with a tip) the end turns about the end -> tip axis.
-// The gradient of the prior along these is analytic; Newton's Hessian is its central
-// difference (4 parameters at most).
+// The gradient of the prior along these is analytic; the Hessian (4 x 4 at most) is a
+// forward difference of it, then BFGS updates.
 struct LimbManifold {
   const LimbProjection& f;
   Vec3 axis;  // hip -> end target, unit

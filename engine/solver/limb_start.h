@@ -4,25 +4,26 @@
 // A foot plant holds the ankle (and, for a rigid foot, the toe) on targets while the prior
 // pulls the leg towards the transferred pose. With the penalty 1e6 times stiffer than the
 // prior, Gauss-Newton moves along the curved set of poses that meet the targets in tiny
-// steps when the leg is nearly straight (20-100 iterations). Here that set is written out
-// in closed form and the prior is minimised on it, where the problem is small and well
-// conditioned:
-//   knee   on the circle of points at the thigh's length from the hip and the shin's from
-//          the end target: angle phi (0 = the start pose's knee plane);
-//   hip    the start's world rotation turned to point the thigh at the knee, then twisted
-//          about the thigh by alpha;
-//   knee   likewise for the shin (twist gamma);
-//   end    with a tip term (the toe of a rigid foot), the same for the foot bone (beta);
-//          without one, the end keeps its input rotation (its prior optimum).
-// Every pose of this family meets the point targets exactly (the tip up to the length the
-// targets disagree with the bone), and the family covers all of them near the start, so
-// its prior minimum is the constrained minimum: the solver's penalty optimum is within
-// O(1 / (lambda weight)) of it and Levenberg-Marquardt only polishes.
+// steps when the leg is nearly straight (20-100 iterations). Here the set is walked
+// exactly instead:
+//   1. the start is projected onto it: the knee on the circle of points at the thigh's
+//      length from the hip and the shin's from the end target, in the start's knee plane;
+//      each bone turned onto its new direction by the shortest arc (the end, without a
+//      tip term, keeps its input rotation: its prior optimum);
+//   2. Newton minimises the prior along motions that keep every target met: the swivel
+//      (hip and knee about the hip -> end axis), the thigh's, the shin's and (with a tip,
+//      the toe of a rigid foot) the foot's twist. Analytic gradient; forward-difference
+//      Hessian, then BFGS updates. Three or four parameters, well conditioned: 2-3 steps;
+//   3. soft mode: the penalty minimum lies off the targets by nu / (2 lambda weight), nu
+//      the multipliers of step 2's minimum (least squares from the prior's gradient); the
+//      pose moves by the least-norm first-order step that puts the joints there.
+// The set is the whole feasible set near the start, so step 2 ends at the constrained
+// minimum, and step 3 at the penalty minimum to first order in 1 / (lambda weight).
 //
 // The limb is recognised from the group's terms and variables (solve_frame's group): the
 // variables are exactly {hip, knee} or {hip, knee, end}, a point term on `end` (a child of
 // knee, a grandchild of hip), optionally a point term on `tip` (a child of end), and any
-// number of one-sided terms on end or tip. Anything else (a hand whose chain reaches the
+// one-sided terms (floors) on joints below them. Anything else (a hand whose chain reaches the
 // spine, a toe planted alone) is not a limb and keeps the plain solve.
 
 #include <optional>

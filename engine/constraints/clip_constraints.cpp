@@ -140,9 +140,8 @@ JointIndex leg_chain_root(const Skeleton& s, JointIndex j, const std::vector<std
 // Anchors of every plant (zero for other types): means lifted to the floor level, then
 // overlapping parent/child plants (ankle + toe) made one rigid foot pose (header).
 std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const ConstraintContext& ctx,
-                                const std::vector<double>& clearance, int blend, std::vector<size_t>& out_partner) {
+                                const std::vector<double>& clearance, std::vector<size_t>& out_partner) {
   const Poses& unc = *ctx.unconstrained_target;
-  const long long frames = unc.num_joints > 0 ? static_cast<long long>(unc.positions.size()) / unc.num_joints : 0;
   const Skeleton& s = *ctx.target;
   const int up = axis_index(ctx.up_axis);
   std::vector<Vec3> anchor(cs.size(), Vec3::Zero());
@@ -205,13 +204,13 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
     if (pair) lift = std::max(lift, level[k] - anchor[k][up]);
     Vec3 shift = lift * Vec3::Unit(up);
     // Reach: the leg (two bones above the ankle, plus the foot bone for a toe) must reach
-    // the plant's target from the unconstrained hip on every frame the plant holds, or the
-    // hard solve cannot hold it and the leg snaps straight: inside the span the anchor, on
-    // a ramp frame with factor s the blend x + s (anchor - x) of the transfer's position
-    // x, i.e. the anchor within radius / s of (hip - (1 - s) x) / s. Allowed extension per
-    // frame: the larger of kReach of the full length and the transfer's own extension at
-    // that frame, short of dead straight (kStraight), where no pose is strictly inside the
-    // reach and the hard solve cannot converge.
+    // the anchor from the unconstrained hip on every frame of the span, or the hard solve
+    // cannot hold it and the leg snaps straight. Allowed extension per frame: the larger of
+    // kReach of the full length and the transfer's own extension at that frame, short of
+    // dead straight (kStraight), where no pose is strictly inside the reach and the hard
+    // solve cannot converge. (Ramp frames are not checked: keeping the anchor in reach of
+    // their hips too moved whole standing spans, e.g. 20 degrees of knee over the last 200
+    // frames of meta27_walk_clap; clamping the ramp targets themselves is the better fix.)
     constexpr double kReach = 0.995, kStraight = 1.0 - 1e-6;
     struct Limb {
       size_t plant;
@@ -234,25 +233,19 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
       }
       limbs[l].hip = a == ankle ? kNoParent : a;
     }
-    // Alternating projections onto those balls, one per held frame: starts from the
-    // desired point, so it ends at a nearby feasible one when there is one.
+    // Alternating projections onto the balls |anchor + shift - hip(f)| <= radius(f): starts
+    // from the desired point, so it ends at a nearby feasible one when there is one.
     for (int sweep = 0; sweep < 200; ++sweep) {
       double worst = 0;
       for (int l = 0; l < num_limbs; ++l) {
         const Constraint& c = cs[limbs[l].plant];
         if (limbs[l].hip == kNoParent) continue;
         const JointIndex j = c.joints[0];
-        const long long held_first = std::max<long long>(0, c.first - blend);
-        const long long held_last = std::min<long long>(frames - 1, c.last + blend);
-        for (long long f = held_first; f <= held_last; ++f) {
-          const double ramp = span_ramp(f, c.first, c.last, blend);
-          if (ramp <= 0) continue;
+        for (long long f = c.first; f <= c.last; ++f) {
           const Vec3& hip = unc.position(f, limbs[l].hip);
-          const Vec3& x = unc.position(f, j);
-          const double radius =
-              std::max(kReach * limbs[l].length, std::min(kStraight * limbs[l].length, (x - hip).norm())) / ramp;
-          const Vec3 centre = (hip - (1.0 - ramp) * x) / ramp;
-          const Vec3 v = anchor[limbs[l].plant] + shift - centre;
+          const double radius = std::max(kReach * limbs[l].length,
+                                         std::min(kStraight * limbs[l].length, (unc.position(f, j) - hip).norm()));
+          const Vec3 v = anchor[limbs[l].plant] + shift - hip;
           const double over = v.norm() - radius;
           if (over > 0) {
             shift -= over * v.normalized();
@@ -339,7 +332,7 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
   for (size_t ci = 0; ci < constraints.size(); ++ci)
     MOTIONMILL_RETURN_IF_ERROR(validate_constraint(constraints[ci], static_cast<int>(ci), target, frames));
   std::vector<size_t> partner;
-  out.anchors_ = plant_anchors(constraints, ctx, clearance, blend, partner);
+  out.anchors_ = plant_anchors(constraints, ctx, clearance, partner);
   // Foot joints: those with a plant or a floor; their terms move the leg only.
   std::vector<std::uint8_t> foot_joint(static_cast<size_t>(target.num_joints()), 0);
   for (const Constraint& c : constraints)

@@ -32,11 +32,11 @@
 //          each joint holds its anchor over its own span, and while only one joint is down
 //          (heel strike, heel off) the foot keeps the transfer's orientation.
 //          Reach: an anchor (a pair: both, moved together) is then shifted, by alternating
-//          projections, until on every frame it is held (its span, and its ramps, where
-//          the target is the blend below) the target is within the leg's reach of the
-//          unconstrained hip joint (two bones above the ankle; for a toe plus the foot
-//          bone): at most 99.5% of the leg's length, or the transfer's own extension at that
-//          frame when that is larger but short of dead straight (1 - 1e-6 of the length).
+//          projections, until on every frame of its span it is within the leg's reach of
+//          the unconstrained hip joint (two bones above the ankle; for a toe plus the foot
+//          bone): at most 99.5% of the leg's length, or the transfer's own extension at
+//          that frame when that is larger but short of dead straight (1 - 1e-6 of the
+//          length). Ramp frames are not checked (a known gap: hard mode can fail there).
 //          Plant and floor terms of foot joints move the leg only (FrameTerm::chain_root =
 //          that hip joint): turning the pelvis to place one foot swings the other foot.
 //   floor  up . x >= floor_height + rest clearance of the joint.

@@ -148,7 +148,7 @@ json_get() {
 kv() { tr ' ' '\n' <<< "$1" | sed -n "s/^$2=//p"; }
 
 declare -A fps rss
-# keep KEY FPS RSS: the round with the most frames/s, and the largest peak RSS.
+# keep_best KEY FPS RSS: keeps the round with the most frames/s, and the largest peak RSS.
 keep_best() {
   if [[ -z "${fps[$1]:-}" ]] || awk -v a="$2" -v b="${fps[$1]}" 'BEGIN { exit !(a > b) }'; then fps[$1]="$2"; fi
   if [[ -z "${rss[$1]:-}" ]] || (( $3 > ${rss[$1]} )); then rss[$1]="$3"; fi

@@ -5,8 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
-#include <numbers>
 
 #include "engine/math/so3.h"
 
@@ -159,52 +157,22 @@ std::optional<TwoBoneLimb> find_two_bone_limb(const Skeleton& s, std::span<const
   return limb;
 }
 
-bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const FrameTerm> terms, double lambda,
-                  std::span<const Quat> initial_rotations, std::span<const Quat> global, std::span<const Vec3> pos,
-                  std::span<Quat> local_rotations, int& out_iterations) {
-  out_iterations = 0;
-  const auto h = static_cast<size_t>(limb.hip), k = static_cast<size_t>(limb.knee), e = static_cast<size_t>(limb.end);
-  LimbProjection f;
-  f.hip_pos = pos[h];
-  const JointIndex p = s.parent(limb.hip);
-  if (p != kNoParent) f.parent_global = global[static_cast<size_t>(p)];
-  f.hip_global = global[h];
-  f.knee_local = local_rotations[k];
-  f.end_local = local_rotations[e];
-  f.thigh = global[h].conjugate() * (pos[k] - pos[h]);
-  f.shin = global[k].conjugate() * (pos[e] - pos[k]);
-  f.knee_start = pos[k];
-  const FrameTerm& end_term = terms[static_cast<size_t>(limb.end_term)];
-  f.end_target = end_term.target;
-  f.has_tip = limb.tip != kNoParent;
-  if (f.has_tip) {
-    f.foot = global[e].conjugate() * (pos[static_cast<size_t>(limb.tip)] - pos[e]);
-    f.tip_target = terms[static_cast<size_t>(limb.tip_term)].target;
-    if (f.foot.norm() == 0 || (f.tip_target - f.end_target).norm() == 0) return false;
-  }
-  if (!(f.thigh.norm() > 0 && f.shin.norm() > 0)) return false;
-  f.init[0] = initial_rotations[h];
-  f.init[1] = initial_rotations[k];
-  f.init[2] = initial_rotations[e];
+namespace {
 
-  // 1. The constrained minimum: the start projected onto the feasible set, then damped
-  // Newton there (LimbManifold). The prior's residuals are large (tens of degrees) and
-  // curved, so Gauss-Newton converges only linearly, as the full solve does; Newton
-  // converges in 2-3 steps.
-  Quat start[3];
-  if (!f.project(start)) return false;  // out of reach
-  const LimbManifold manifold{f, (f.end_target - f.hip_pos).normalized()};
-  LimbManifold::State st{start[0], start[1], start[2]};
+// Step 2 of the header: damped Newton on the feasible set from `st` (prior `cost` there);
+// returns the iterations.
+// The prior's residuals are large (tens of degrees) and curved, so Gauss-Newton converges
+// only linearly, as the full solve does; Newton converges in 2-3 steps.
+int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, double cost) {
   const int n = manifold.num_params();
-  double cost = manifold.energy(st);
-  if (!std::isfinite(cost)) return false;
   Eigen::Vector4d g = Eigen::Vector4d::Zero();
   Eigen::Matrix4d hess = Eigen::Matrix4d::Identity();
   double mu = 0;
   Eigen::Vector4d last_step = Eigen::Vector4d::Zero(), last_g = Eigen::Vector4d::Zero();
   bool have_hessian = false;
+  int iterations = 0;
   for (int it = 0; it < 30; ++it) {
-    ++out_iterations;
+    ++iterations;
     manifold.gradient(st, g.data());
     if (g.head(n).lpNorm<Eigen::Infinity>() < 1e-13) break;
     // After the first step, a BFGS update of the Hessian from the gradient change along the
@@ -258,42 +226,87 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
     // Near the minimum a step of 1e-7 leaves an error of about its square.
     if (!accepted || step_norm < 1e-7) break;
   }
+  return iterations;
+}
+
+// Step 3 of the header, on the local rotations `out` of the constrained minimum `st`:
+// there grad P + C^T nu = 0 (C: the point rows' Jacobian in the local right perturbations
+// of hip, knee, end), so nu = -(C C^T)^-1 C grad P, the offset c = nu / (2 lambda w) per
+// term, and the pose moves by the least-norm delta with C delta = c (first order; the
+// offset is ~1e-5 of the leg). Weights > 0.
+void soft_offset(const LimbManifold& manifold, const LimbManifold::State& st, double lambda, double end_weight,
+                 double tip_weight, Quat out[3]) {
+  const LimbProjection& f = manifold.f;
+  const Vec3 x_joint[3] = {f.hip_pos, manifold.knee_pos(st), f.end_target};
+  const Quat g_joint[3] = {st.hip, st.knee, st.end};
+  const int rows = f.has_tip ? 6 : 3, cols = f.has_tip ? 9 : 6;
+  Eigen::Matrix<double, 6, 9> c = Eigen::Matrix<double, 6, 9>::Zero();
+  for (int r = 0; r < rows / 3; ++r) {
+    const Vec3 x = r == 0 ? f.end_target : f.tip_target;
+    for (int j = 0; j < (r == 0 ? 2 : 3); ++j) {  // d x / d delta_j = -[x - x_j]_x G_j
+      const Mat3 rot = g_joint[j].toRotationMatrix();
+      for (int i = 0; i < 3; ++i) c.block<3, 1>(3 * r, 3 * j + i) = rot.col(i).cross(x - x_joint[j]);
+    }
+  }
+  Eigen::Matrix<double, 9, 1> grad = Eigen::Matrix<double, 9, 1>::Zero();
+  for (int j = 0; j < cols / 3; ++j) {
+    const Quat q = canonical((f.init[j].conjugate() * out[j]).normalized());
+    grad.segment<3>(3 * j) = 8.0 * q.w() * q.vec();
+  }
+  Eigen::Matrix<double, 6, 6> cct = c * c.transpose();
+  const double damping = 1e-12 * cct.trace() / rows;  // the rigid foot makes one row redundant
+  for (int i = 0; i < 6; ++i) cct(i, i) += i < rows ? damping : 1.0;
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(cct);
+  Eigen::Matrix<double, 6, 1> offset = -ldlt.solve(c * grad);  // nu
+  for (int i = 0; i < rows; ++i) offset[i] /= 2.0 * lambda * (i < 3 ? end_weight : tip_weight);
+  const Eigen::Matrix<double, 9, 1> delta = c.transpose() * ldlt.solve(offset);
+  for (int j = 0; j < cols / 3; ++j) out[j] = (out[j] * so3_exp(delta.segment<3>(3 * j))).normalized();
+}
+
+}  // namespace
+
+bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const FrameTerm> terms, double lambda,
+                  std::span<const Quat> initial_rotations, std::span<const Quat> global, std::span<const Vec3> pos,
+                  std::span<Quat> local_rotations, int& out_iterations) {
+  out_iterations = 0;
+  const auto h = static_cast<size_t>(limb.hip), k = static_cast<size_t>(limb.knee), e = static_cast<size_t>(limb.end);
+  LimbProjection f;
+  f.hip_pos = pos[h];
+  const JointIndex p = s.parent(limb.hip);
+  if (p != kNoParent) f.parent_global = global[static_cast<size_t>(p)];
+  f.hip_global = global[h];
+  f.knee_local = local_rotations[k];
+  f.end_local = local_rotations[e];
+  f.thigh = global[h].conjugate() * (pos[k] - pos[h]);
+  f.shin = global[k].conjugate() * (pos[e] - pos[k]);
+  f.knee_start = pos[k];
+  const FrameTerm& end_term = terms[static_cast<size_t>(limb.end_term)];
+  f.end_target = end_term.target;
+  f.has_tip = limb.tip != kNoParent;
+  const double tip_weight = f.has_tip ? terms[static_cast<size_t>(limb.tip_term)].weight : 1.0;
+  if (f.has_tip) {
+    f.foot = global[e].conjugate() * (pos[static_cast<size_t>(limb.tip)] - pos[e]);
+    f.tip_target = terms[static_cast<size_t>(limb.tip_term)].target;
+    if (f.foot.norm() == 0 || (f.tip_target - f.end_target).norm() == 0) return false;
+  }
+  if (!(f.thigh.norm() > 0 && f.shin.norm() > 0)) return false;
+  f.init[0] = initial_rotations[h];
+  f.init[1] = initial_rotations[k];
+  f.init[2] = initial_rotations[e];
+
+  // 1. The start projected onto the feasible set; 2. Newton there.
+  Quat start[3];
+  if (!f.project(start)) return false;  // out of reach
+  const LimbManifold manifold{f, (f.end_target - f.hip_pos).normalized()};
+  LimbManifold::State st{start[0], start[1], start[2]};
+  const double cost = manifold.energy(st);
+  if (!std::isfinite(cost)) return false;
+  out_iterations = minimise_on_limb(manifold, st, cost);
   Quat out[3] = {(f.parent_global.conjugate() * st.hip).normalized(), (st.hip.conjugate() * st.knee).normalized(),
                  f.has_tip ? Quat((st.knee.conjugate() * st.end).normalized()) : f.init[2]};
-
-  // 2. Soft: the penalty minimum lies off the targets by the multipliers over
-  // 2 lambda weight. At the constrained minimum grad P + C^T nu = 0 (C: the point rows'
-  // Jacobian in the local right perturbations of hip, knee, end), so
-  // nu = -(C C^T)^-1 C grad P, the offset c = nu / (2 lambda w) per term, and the pose moves
-  // by the least-norm delta with C delta = c (first order; the offset is ~1e-5 of the leg).
-  if (lambda > 0) {
-    const Vec3 knee = manifold.knee_pos(st);
-    const Vec3 x_joint[3] = {f.hip_pos, knee, f.end_target};
-    const Quat g_joint[3] = {st.hip, st.knee, st.end};
-    const int rows = f.has_tip ? 6 : 3, cols = f.has_tip ? 9 : 6;
-    Eigen::Matrix<double, 6, 9> c = Eigen::Matrix<double, 6, 9>::Zero();
-    for (int r = 0; r < rows / 3; ++r) {
-      const Vec3 x = r == 0 ? f.end_target : f.tip_target;
-      for (int j = 0; j < (r == 0 ? 2 : 3); ++j) {  // d x / d delta_j = -[x - x_j]_x G_j
-        const Mat3 rot = g_joint[j].toRotationMatrix();
-        for (int i = 0; i < 3; ++i) c.block<3, 1>(3 * r, 3 * j + i) = rot.col(i).cross(x - x_joint[j]);
-      }
-    }
-    Eigen::Matrix<double, 9, 1> grad = Eigen::Matrix<double, 9, 1>::Zero();
-    for (int j = 0; j < cols / 3; ++j) {
-      const Quat q = canonical((f.init[j].conjugate() * out[j]).normalized());
-      grad.segment<3>(3 * j) = 8.0 * q.w() * q.vec();
-    }
-    Eigen::Matrix<double, 6, 6> cct = c * c.transpose();
-    const double damping = 1e-12 * cct.trace() / rows;  // the rigid foot makes one row redundant
-    for (int i = 0; i < 6; ++i) cct(i, i) += i < rows ? damping : 1.0;
-    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(cct);
-    Eigen::Matrix<double, 6, 1> offset = -ldlt.solve(c * grad);  // nu
-    const double tip_weight = f.has_tip ? terms[static_cast<size_t>(limb.tip_term)].weight : 1.0;
-    for (int i = 0; i < rows; ++i) offset[i] /= 2.0 * lambda * (i < 3 ? end_term.weight : tip_weight);
-    const Eigen::Matrix<double, 9, 1> delta = c.transpose() * ldlt.solve(offset);
-    for (int j = 0; j < cols / 3; ++j) out[j] = (out[j] * so3_exp(delta.segment<3>(3 * j))).normalized();
-  }
+  // 3. Soft: the penalty minimum lies off the targets by the multipliers over 2 lambda weight.
+  if (lambda > 0 && end_term.weight > 0 && tip_weight > 0)
+    soft_offset(manifold, st, lambda, end_term.weight, tip_weight, out);
 
   for (const Quat& q : out)
     if (!std::isfinite(q.w()) || !std::isfinite(q.x()) || !std::isfinite(q.y()) || !std::isfinite(q.z()))

@@ -109,6 +109,56 @@ BENCHMARK(BM_ArchiveWriteClip)
     ->ArgsProduct({{0, 1, 4}, {1, 2}})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The constraint groups of a walking clip with automatic foot contacts (issue 7: ~13% of a
+// contacts run): one archive per iteration holding the 10k-frame clip above plus
+// state.range(0) constraint records shaped like the walk's (plants of 80 frames with one
+// residual series and a `detected` attr; one whole-clip floor), level 0. Arg 0 is the clip
+// alone, so the groups' cost is the difference within one run. Items = constraint groups.
+void BM_ArchiveWriteConstraints(benchmark::State& state) {
+  const Payload& p = payload();
+  if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
+  const auto groups = static_cast<size_t>(state.range(0));
+  io::ClipRecord record;
+  record.name = p.record.name;
+  record.source = p.record.source;
+  record.skeleton = p.record.skeleton;
+  record.length_unit = p.record.length_unit;
+  record.motion = p.record.motion;
+  record.positions = p.record.positions;
+  for (size_t i = 0; i < groups; ++i) {
+    io::ConstraintRecord c;
+    const bool floor = i + 1 == groups;
+    c.type = floor ? "floor" : "plant";
+    c.joints = {i % 2 == 0 ? "LeftFoot" : "RightFoot"};
+    c.first = floor ? 0 : static_cast<long long>(60 * i);
+    c.last = floor ? kFrames - 1 : c.first + 79;
+    c.weight = 1000;
+    c.attrs = {{"detected", 1.0}, {"max_residual", 1e-5}};
+    c.series = {{"residual", std::vector<float>(static_cast<size_t>(c.last - c.first + 1), 1e-5f)}};
+    record.constraints.push_back(std::move(c));
+  }
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("motionmill_bench_hdf5c_" + std::to_string(::getpid()) + ".h5")).string();
+  io::ArchiveOptions options;
+  options.compression = 0;
+  options.overwrite = true;
+  for (auto _ : state) {
+    Result<io::ArchiveWriter> w = io::ArchiveWriter::create(path, options);
+    if (!w.ok()) return state.SkipWithError(w.status().to_string().c_str());
+    Status st = w->write_skeleton("target", p.skeleton);
+    if (st.ok()) st = w->write_clip(record);
+    if (st.ok()) st = w->close();
+    if (!st.ok()) return state.SkipWithError(st.to_string().c_str());
+    state.PauseTiming();
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+    state.ResumeTiming();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<long long>(groups));
+}
+
+BENCHMARK(BM_ArchiveWriteConstraints)->ArgName("groups")->Arg(0)->Arg(148)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 
 // The first full chunk of local_rotations (rows 0..1023, w x y z per joint), shuffled as
 // encode_f32_chunk does before deflating.

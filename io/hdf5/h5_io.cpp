@@ -470,6 +470,30 @@ Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const fl
   return {};
 }
 
+// Level 0: each chunk handed to H5Dwrite_chunk straight from `values` (frame-major, so a
+// chunk of whole rows is contiguous), the edge chunk padded with zeros. H5Dwrite would copy
+// every chunk through the chunk cache, zeroing it first (a third of a plain clip's write).
+Status write_raw_chunks(hid_t ds, std::span<const hsize_t> dims, const float* values, const Where& where) {
+  hsize_t count = 1;
+  for (const hsize_t d : dims) count *= d;
+  const hsize_t rows = chunk_rows(dims, count);
+  const size_t chunk_elems = static_cast<size_t>(rows * (count / dims[0]));
+  std::vector<hsize_t> offset(dims.size(), 0);
+  std::vector<float> padded;
+  for (size_t begin = 0, i = 0; begin < count; begin += chunk_elems, ++i) {
+    const float* chunk = values + begin;
+    if (begin + chunk_elems > count) {
+      padded.assign(chunk_elems, 0.0f);
+      std::copy(values + begin, values + count, padded.begin());
+      chunk = padded.data();
+    }
+    offset[0] = static_cast<hsize_t>(i) * rows;
+    if (H5Dwrite_chunk(ds, H5P_DEFAULT, 0, offset.data(), chunk_elems * sizeof(float), chunk) < 0)
+      return hdf5_error(where, "cannot write chunk " + std::to_string(i));
+  }
+  return {};
+}
+
 }  // namespace
 
 Status write_f32(hid_t loc, const std::string& name, std::span<const hsize_t> dims, const float* values,
@@ -498,6 +522,8 @@ Status write_f32(hid_t loc, const std::string& name, std::span<const hsize_t> di
   if (!ds) return hdf5_error(where, "cannot create dataset");
   if (compression > 0 && !dims.empty() && count > 0) {
     MOTIONMILL_RETURN_IF_ERROR(write_compressed_chunks(ds.get(), dims, values, compression, where));
+  } else if (compression == 0 && !dims.empty() && count > 0) {
+    MOTIONMILL_RETURN_IF_ERROR(write_raw_chunks(ds.get(), dims, values, where));
   } else if (count > 0 && H5Dwrite(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values) < 0) {
     return hdf5_error(where, "cannot write dataset");
   }

@@ -186,6 +186,45 @@ TEST(ChunkCodec, OurChunksDecodeThroughHdf5sFilterPipelineToTheSameValuesAsItsOw
   }
 }
 
+// Level 0 writes its chunks with H5Dwrite_chunk too (no chunk cache): the dataset must
+// read back through H5Dread, have no filters, and store each chunk (the edge one padded
+// with zeros, the fill value) as the raw floats of its rows.
+TEST(ChunkCodec, UncompressedChunksAreTheRawRowsAndReadBackThroughHdf5) {
+  ScratchDir dir;
+  const std::string path = dir.path("raw.h5");
+  constexpr hsize_t kRows = 2500, kCols = 7;  // 1024-row chunks: 2 full + an edge of 452 rows
+  const std::vector<float> values = wave(kRows * kCols, 21);
+  {
+    H5Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Kind::kFile);
+    ASSERT_TRUE(file.valid());
+    const hsize_t dims[2] = {kRows, kCols};
+    const Status st = h5::write_f32(file.get(), "raw", dims, values.data(), 0, {path, "/raw"});
+    ASSERT_TRUE(st.ok()) << st.to_string();
+  }
+  H5Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Kind::kFile);
+  H5Handle ds(H5Dopen2(file.get(), "raw", H5P_DEFAULT), H5Kind::kDataset);
+  ASSERT_TRUE(ds.valid());
+  std::vector<float> back(values.size(), -7.0f);
+  ASSERT_GE(H5Dread(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, back.data()), 0);
+  EXPECT_EQ(back, values);
+  H5Handle dcpl(H5Dget_create_plist(ds.get()), H5Kind::kPlist);
+  EXPECT_EQ(H5Pget_nfilters(dcpl.get()), 0);
+  hsize_t chunk[2] = {};
+  ASSERT_EQ(H5Pget_chunk(dcpl.get(), 2, chunk), 2);
+  EXPECT_EQ(chunk[0], 1024u);
+  EXPECT_EQ(chunk[1], kCols);
+  const std::vector<RawChunk> raw = read_raw_chunks(ds.get(), kRows, 1024, 2);
+  ASSERT_EQ(raw.size(), 3u);
+  for (size_t i = 0; i < raw.size(); ++i) {
+    std::vector<float> expected(1024 * kCols, 0.0f);
+    const size_t first = i * 1024 * kCols;
+    std::copy(values.begin() + static_cast<long>(first),
+              values.begin() + static_cast<long>(std::min(values.size(), first + expected.size())), expected.begin());
+    ASSERT_EQ(raw[i].bytes.size(), expected.size() * 4) << i;
+    EXPECT_EQ(std::memcmp(raw[i].bytes.data(), expected.data(), raw[i].bytes.size()), 0) << "chunk " << i;
+  }
+}
+
 TEST(ChunkCodec, OurStreamInflatesWithZlibUncompressAtEveryLevel) {
   const std::vector<float> values = wave(64 * 1024, 17);
   const std::span<const std::uint8_t> raw(reinterpret_cast<const std::uint8_t*>(values.data()),

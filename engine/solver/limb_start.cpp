@@ -197,7 +197,7 @@ int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, doub
       have_hessian = true;
     }
     last_g = g;
-    bool accepted = false;
+    bool accepted = false, at_minimum = false;
     double step_norm = 0;
     for (int retry = 0; retry < 30 && !accepted; ++retry) {
       Eigen::Matrix4d damped = hess;
@@ -209,6 +209,14 @@ int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, doub
       }
       Eigen::Vector4d step = -ldlt.solve(g);
       for (int i = n; i < 4; ++i) step[i] = 0;
+      // At the minimum the predicted decrease is below the energy's rounding, and no trial
+      // can be accepted (measured: 2 of every 5 trials were such, each retried with more
+      // damping): stop instead. Tested on an iteration's first trial only, before any
+      // extra damping shrinks the step.
+      if (retry == 0 && -g.dot(step) <= 1e-14 * cost) {
+        at_minimum = true;
+        break;
+      }
       const LimbManifold::State trial = manifold.move(st, step.data());
       const double value = manifold.energy(trial);
       if (std::isfinite(value) && value < cost) {
@@ -224,7 +232,7 @@ int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, doub
       }
     }
     // Near the minimum a step of 1e-7 leaves an error of about its square.
-    if (!accepted || step_norm < 1e-7) break;
+    if (at_minimum || !accepted || step_norm < 1e-7) break;
   }
   return iterations;
 }

@@ -265,6 +265,18 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
   return anchor;
 }
 
+// Terms as generated (constraint by constraint), with their frames; packed per frame by
+// a stable counting sort (one allocation each instead of a small vector per frame).
+struct TermList {
+  long long frames = 0;
+  std::vector<FrameTerm> terms;
+  std::vector<long long> frame_of;
+  void add(long long f, const FrameTerm& t) {
+    terms.push_back(t);
+    frame_of.push_back(f);
+  }
+};
+
 // Terms of an ankle + toe plant pair over the union of their spans and its ramps. The
 // joint with the larger ramp factor leads (ties: the parent); the other joint's target is
 // the leader's target plus the bone, at exactly the bone's length, its direction blended
@@ -274,8 +286,8 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
 // one of its joints is down (heel strike, heel off), and everything is continuous in time.
 void add_foot_pair(const std::vector<Constraint>& cs, size_t a, size_t b, const std::vector<Vec3>& anchors,
                    const Poses& unc, int blend, const std::vector<JointIndex>& chain_root,
-                   std::vector<std::vector<FrameTerm>>& per_frame) {
-  const long long frames = static_cast<long long>(per_frame.size());
+                   TermList& out) {
+  const long long frames = out.frames;
   const long long lo = std::max<long long>(0, std::min(cs[a].first, cs[b].first) - blend);
   const long long hi = std::min<long long>(frames - 1, std::max(cs[a].last, cs[b].last) + blend);
   for (long long f = lo; f <= hi; ++f) {
@@ -294,7 +306,6 @@ void add_foot_pair(const std::vector<Constraint>& cs, size_t a, size_t b, const 
     Vec3 dir = (1.0 - s_follow) * bone_u + s_follow * bone_a;
     const Vec3 follow_target =
         dir.norm() > 1e-12 * std::max(1.0, length) ? Vec3(lead_target + length * dir.normalized()) : Vec3(lead_target + bone_u);
-    std::vector<FrameTerm>& list = per_frame[static_cast<size_t>(f)];
     // Constraint order within the frame, as for every other constraint.
     for (size_t which : {std::min(a, b), std::max(a, b)}) {
       FrameTerm t;
@@ -306,7 +317,7 @@ void add_foot_pair(const std::vector<Constraint>& cs, size_t a, size_t b, const 
       // The follower is held as long as the leader is (rigid foot), at the leader's factor.
       t.ramp = which == lead ? s_lead : std::max(s_follow, s_lead);
       t.weight = cs[which].weight * t.ramp;
-      list.push_back(t);
+      out.add(f, t);
     }
   }
 }
@@ -342,9 +353,17 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
   for (JointIndex j = 0; j < target.num_joints(); ++j)
     if (foot_joint[static_cast<size_t>(j)]) chain_root[static_cast<size_t>(j)] = leg_chain_root(target, j, foot_joint);
 
-  // Terms per frame, gathered then packed (CSR) in constraint order, so the term order of a
-  // frame is deterministic.
-  std::vector<std::vector<FrameTerm>> per_frame(static_cast<size_t>(frames));
+  // Terms gathered in constraint order, then packed per frame (CSR) keeping that order, so
+  // the term order of a frame is deterministic.
+  TermList list;
+  list.frames = frames;
+  size_t expected = 0;
+  for (const Constraint& c : constraints) {
+    const auto span = static_cast<size_t>(std::max<long long>(0, c.last - c.first + 1 + 2 * blend));
+    expected += c.type == ConstraintType::kTouch ? 2 * span : span;
+  }
+  list.terms.reserve(expected);
+  list.frame_of.reserve(expected);
   for (size_t ci = 0; ci < constraints.size(); ++ci) {
     const Constraint& c = constraints[ci];
     const int index = static_cast<int>(ci);
@@ -356,7 +375,7 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
     const JointIndex j0 = c.joints[0];
     const Vec3 plant_point = out.anchors_[ci];
     if (c.type == ConstraintType::kPlant && partner[ci] < constraints.size()) {
-      if (partner[ci] > ci) add_foot_pair(constraints, ci, partner[ci], out.anchors_, unc, blend, chain_root, per_frame);
+      if (partner[ci] > ci) add_foot_pair(constraints, ci, partner[ci], out.anchors_, unc, blend, chain_root, list);
       continue;
     }
     const long long lo = std::max<long long>(0, c.first - blend);
@@ -373,18 +392,17 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
         const Vec3& x = unc.position(f, j);
         return Vec3(x + s * (goal - x));
       };
-      std::vector<FrameTerm>& list = per_frame[static_cast<size_t>(f)];
       switch (c.type) {
         case ConstraintType::kPin:
           t.joint = j0;
           t.target = blended(j0, c.point);
-          list.push_back(t);
+          list.add(f, t);
           break;
         case ConstraintType::kPlant:
           t.joint = j0;
           t.chain_root = chain_root[static_cast<size_t>(j0)];
           t.target = blended(j0, plant_point);
-          list.push_back(t);
+          list.add(f, t);
           break;
         case ConstraintType::kFloor:
           t.kind = TermKind::kAbove;
@@ -392,7 +410,7 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
           t.chain_root = chain_root[static_cast<size_t>(j0)];
           t.normal = up_dir;
           t.level = ctx.floor_height + clearance[static_cast<size_t>(j0)];
-          list.push_back(t);
+          list.add(f, t);
           break;
         case ConstraintType::kTouch: {
           const JointIndex j1 = c.joints[1];
@@ -421,25 +439,31 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
           dir = dir.norm() > eps ? Vec3(dir.normalized()) : Vec3::Zero();
           t.joint = j0;
           t.target = blended(j0, mid - 0.5 * d * dir);
-          list.push_back(t);
+          list.add(f, t);
           t.joint = j1;
           t.target = blended(j1, mid + 0.5 * d * dir);
-          list.push_back(t);
+          list.add(f, t);
           break;
         }
       }
     }
   }
+  // Stable counting sort by frame.
   out.frame_begin_.assign(static_cast<size_t>(frames) + 1, 0);
-  for (size_t f = 0; f < per_frame.size(); ++f) {
-    int rows = 0;
-    for (const FrameTerm& t : per_frame[f]) {
-      out.terms_.push_back(t);
-      rows += term_rows(t);
-    }
-    out.max_rows_ = std::max(out.max_rows_, rows);
-    out.frame_begin_[f + 1] = out.terms_.size();
+  std::vector<int> rows(static_cast<size_t>(frames), 0);
+  for (size_t i = 0; i < list.terms.size(); ++i) {
+    const auto f = static_cast<size_t>(list.frame_of[i]);
+    ++out.frame_begin_[f + 1];
+    rows[f] += term_rows(list.terms[i]);
   }
+  for (size_t f = 0; f < rows.size(); ++f) {
+    out.frame_begin_[f + 1] += out.frame_begin_[f];
+    out.max_rows_ = std::max(out.max_rows_, rows[f]);
+  }
+  out.terms_.resize(list.terms.size());
+  std::vector<size_t> cursor(out.frame_begin_.begin(), out.frame_begin_.end() - 1);
+  for (size_t i = 0; i < list.terms.size(); ++i)
+    out.terms_[cursor[static_cast<size_t>(list.frame_of[i])]++] = list.terms[i];
   return out;
 }
 

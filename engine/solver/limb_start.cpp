@@ -91,20 +91,53 @@ struct LimbManifold {
     for (int j = 0; j < joints; ++j) e += 8.0 * q[j].vec().squaredNorm();
     return e;
   }
-  // dE/dtheta. With local right perturbations delta_j, dE/ddelta_j = 8 w_j v_j, and a world
-  // angular velocity w_j of joint j's frame gives delta_j = G_j^-1 (w_j - w_parent).
-  void gradient(const State& st, double* g) const {
+  // dE/dtheta (g) and d2E/dtheta2 (h, 4 x 4, unused rows identity) at `st`.
+  // Gradient: with local right perturbations delta_j, dE/ddelta_j = 8 w_j v_j, and a world
+  // angular velocity W of joint j's frame and W' of its parent's gives delta_j = G_j^-1 u_j,
+  // u_j = W - W' (u_ji per unit of coordinate i, below); so g_i = sum_j T_j . u_ji with
+  // T_j = G_j 8 w_j v_j, the joint's world torque.
+  // Hessian: the derivative of g along `move` (the coordinates re-based at each state, as
+  // the Newton step uses them). With W_ji the frame's world angular velocity and
+  // V_j = G_j v_j, d(8 w v)/ddelta = 4 (w^2 delta - v (v . delta) + w v x delta), so
+  //   d g_l / d theta_i = sum_j (W_ji x T_j + 4 (w^2 u_ji - V_j (V_j . u_ji) + w V_j x u_ji)) . u_jl
+  //                      + sum_j T_j . d u_jl / d theta_i,
+  // the last from the thigh and shin axes turning with the swivel; then symmetrised (the
+  // test checks it against forward differences of g).
+  void derivatives(const State& st, Eigen::Vector4d& g, Eigen::Matrix4d& h) const {
     Quat q[3];
     const int joints = offsets(st, q);
-    const Vec3 a = st.hip * (8.0 * q[0].w() * q[0].vec());
-    const Vec3 b = st.knee * (8.0 * q[1].w() * q[1].vec());
-    const Vec3 c = joints == 3 ? Vec3(st.end * (8.0 * q[2].w() * q[2].vec())) : Vec3::Zero();
     const Vec3 knee = knee_pos(st);
     const Vec3 d1 = (knee - f.hip_pos).normalized(), d2 = (f.end_target - knee).normalized();
-    g[0] = (a - c).dot(axis);
-    g[1] = (a - b).dot(d1);
-    g[2] = (b - c).dot(d2);
-    if (f.has_tip) g[3] = c.dot((f.tip_target - f.end_target).normalized());
+    const Vec3 tip_axis = f.has_tip ? Vec3((f.tip_target - f.end_target).normalized()) : Vec3::Zero();
+    const int n = num_params();
+    const Vec3 zero = Vec3::Zero();
+    // u[j][i]: swivel (hip and knee turn together about the hip -> end axis; the end's world
+    // rotation stays), thigh twist, shin twist, foot twist.
+    const Vec3 u[3][4] = {{axis, d1, zero, zero}, {zero, -d1, d2, zero}, {-axis, zero, -d2, tip_axis}};
+    const Quat frame[3] = {st.hip, st.knee, st.end};
+    Vec3 t[3], v[3];
+    for (int j = 0; j < 3; ++j) {
+      v[j] = j < joints ? Vec3(frame[j] * q[j].vec()) : zero;
+      t[j] = j < joints ? Vec3(8.0 * q[j].w() * v[j]) : zero;
+    }
+    g.setZero();
+    Eigen::Matrix4d raw = Eigen::Matrix4d::Zero();
+    for (int i = 0; i < n; ++i) {
+      Vec3 spin = zero;  // W_ji, accumulated down the chain
+      for (int j = 0; j < joints; ++j) {
+        g[i] += t[j].dot(u[j][i]);
+        spin += u[j][i];
+        const double w = q[j].w();
+        const Vec3 dt =
+            spin.cross(t[j]) + 4.0 * (w * w * u[j][i] - v[j] * v[j].dot(u[j][i]) + w * v[j].cross(u[j][i]));
+        for (int l = 0; l < n; ++l) raw(l, i) += dt.dot(u[j][l]);
+      }
+    }
+    const Vec3 turn1 = axis.cross(d1), turn2 = axis.cross(d2);  // d d1 / d swivel, d d2 / d swivel
+    raw(1, 0) += (t[0] - t[1]).dot(turn1);
+    raw(2, 0) += (t[1] - t[2]).dot(turn2);
+    h = 0.5 * (raw + raw.transpose());
+    for (int i = n; i < 4; ++i) h(i, i) = 1.0;
   }
   State move(const State& st, const double* d) const {
     const Vec3 knee = knee_pos(st);
@@ -165,38 +198,14 @@ namespace {
 // only linearly, as the full solve does; Newton converges in 2-3 steps.
 int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, double cost) {
   const int n = manifold.num_params();
-  Eigen::Vector4d g = Eigen::Vector4d::Zero();
-  Eigen::Matrix4d hess = Eigen::Matrix4d::Identity();
+  Eigen::Vector4d g;
+  Eigen::Matrix4d hess;
   double mu = 0;
-  Eigen::Vector4d last_step = Eigen::Vector4d::Zero(), last_g = Eigen::Vector4d::Zero();
-  bool have_hessian = false;
   int iterations = 0;
   for (int it = 0; it < 30; ++it) {
     ++iterations;
-    manifold.gradient(st, g.data());
+    manifold.derivatives(st, g, hess);
     if (g.head(n).lpNorm<Eigen::Infinity>() < 1e-13) break;
-    // After the first step, a BFGS update of the Hessian from the gradient change along the
-    // step (superlinear from an accurate start; the coordinates turn a little with the
-    // state, which the update absorbs). Otherwise (first step, or curvature that the
-    // update cannot take) forward differences of the gradient, good to ~1e-6.
-    const Eigen::Vector4d y = g - last_g;
-    const double sy = last_step.dot(y);
-    if (have_hessian && sy > 1e-12 * last_step.squaredNorm() * std::max(1.0, hess.diagonal().head(n).maxCoeff())) {
-      const Eigen::Vector4d hs = hess * last_step;
-      hess += y * y.transpose() / sy - hs * hs.transpose() / last_step.dot(hs);
-    } else {
-      constexpr double kH = 1e-6;
-      for (int i = 0; i < n; ++i) {
-        double d[4] = {0, 0, 0, 0}, gp[4] = {0, 0, 0, 0};
-        d[i] = kH;
-        manifold.gradient(manifold.move(st, d), gp);
-        for (int j = 0; j < n; ++j) hess(j, i) = (gp[j] - g[j]) / kH;
-      }
-      for (int i = 0; i < n; ++i)
-        for (int j = i + 1; j < n; ++j) hess(i, j) = hess(j, i) = 0.5 * (hess(i, j) + hess(j, i));
-      have_hessian = true;
-    }
-    last_g = g;
     bool accepted = false, at_minimum = false;
     double step_norm = 0;
     for (int retry = 0; retry < 30 && !accepted; ++retry) {
@@ -222,7 +231,6 @@ int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, doub
       if (std::isfinite(value) && value < cost) {
         accepted = true;
         step_norm = step.lpNorm<Eigen::Infinity>();
-        last_step = step;
         st = trial;
         cost = value;
         mu *= 0.1;
@@ -273,10 +281,14 @@ void soft_offset(const LimbManifold& manifold, const LimbManifold::State& st, do
 
 }  // namespace
 
-bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const FrameTerm> terms, double lambda,
-                  std::span<const Quat> initial_rotations, std::span<const Quat> global, std::span<const Vec3> pos,
-                  std::span<Quat> local_rotations, int& out_iterations) {
-  out_iterations = 0;
+namespace {
+
+// The limb's fixed data from the frame's pose and terms; nullopt for a degenerate limb
+// (zero-length bone, tip target on the end target).
+std::optional<LimbProjection> make_projection(const Skeleton& s, const TwoBoneLimb& limb,
+                                              std::span<const FrameTerm> terms,
+                                              std::span<const Quat> initial_rotations, std::span<const Quat> global,
+                                              std::span<const Vec3> pos, std::span<const Quat> local_rotations) {
   const auto h = static_cast<size_t>(limb.hip), k = static_cast<size_t>(limb.knee), e = static_cast<size_t>(limb.end);
   LimbProjection f;
   f.hip_pos = pos[h];
@@ -288,19 +300,32 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
   f.thigh = global[h].conjugate() * (pos[k] - pos[h]);
   f.shin = global[k].conjugate() * (pos[e] - pos[k]);
   f.knee_start = pos[k];
-  const FrameTerm& end_term = terms[static_cast<size_t>(limb.end_term)];
-  f.end_target = end_term.target;
+  f.end_target = terms[static_cast<size_t>(limb.end_term)].target;
   f.has_tip = limb.tip != kNoParent;
-  const double tip_weight = f.has_tip ? terms[static_cast<size_t>(limb.tip_term)].weight : 1.0;
   if (f.has_tip) {
     f.foot = global[e].conjugate() * (pos[static_cast<size_t>(limb.tip)] - pos[e]);
     f.tip_target = terms[static_cast<size_t>(limb.tip_term)].target;
-    if (f.foot.norm() == 0 || (f.tip_target - f.end_target).norm() == 0) return false;
+    if (f.foot.norm() == 0 || (f.tip_target - f.end_target).norm() == 0) return std::nullopt;
   }
-  if (!(f.thigh.norm() > 0 && f.shin.norm() > 0)) return false;
+  if (!(f.thigh.norm() > 0 && f.shin.norm() > 0)) return std::nullopt;
   f.init[0] = initial_rotations[h];
   f.init[1] = initial_rotations[k];
   f.init[2] = initial_rotations[e];
+  return f;
+}
+
+}  // namespace
+
+bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const FrameTerm> terms, double lambda,
+                  std::span<const Quat> initial_rotations, std::span<const Quat> global, std::span<const Vec3> pos,
+                  std::span<Quat> local_rotations, int& out_iterations) {
+  out_iterations = 0;
+  const std::optional<LimbProjection> projection =
+      make_projection(s, limb, terms, initial_rotations, global, pos, local_rotations);
+  if (!projection) return false;
+  const LimbProjection& f = *projection;
+  const double end_weight = terms[static_cast<size_t>(limb.end_term)].weight;
+  const double tip_weight = f.has_tip ? terms[static_cast<size_t>(limb.tip_term)].weight : 1.0;
 
   // 1. The start projected onto the feasible set; 2. Newton there.
   Quat start[3];
@@ -313,16 +338,42 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
   Quat out[3] = {(f.parent_global.conjugate() * st.hip).normalized(), (st.hip.conjugate() * st.knee).normalized(),
                  f.has_tip ? Quat((st.knee.conjugate() * st.end).normalized()) : f.init[2]};
   // 3. Soft: the penalty minimum lies off the targets by the multipliers over 2 lambda weight.
-  if (lambda > 0 && end_term.weight > 0 && tip_weight > 0)
-    soft_offset(manifold, st, lambda, end_term.weight, tip_weight, out);
+  if (lambda > 0 && end_weight > 0 && tip_weight > 0) soft_offset(manifold, st, lambda, end_weight, tip_weight, out);
 
   for (const Quat& q : out)
     if (!std::isfinite(q.w()) || !std::isfinite(q.x()) || !std::isfinite(q.y()) || !std::isfinite(q.z()))
       return false;
+  const auto h = static_cast<size_t>(limb.hip), k = static_cast<size_t>(limb.knee), e = static_cast<size_t>(limb.end);
   local_rotations[h] = out[0];
   local_rotations[k] = out[1];
   if (limb.end_is_variable) local_rotations[e] = out[2];
   return true;
+}
+
+std::optional<LimbDerivatives> limb_derivatives_at_start(const Skeleton& s, const TwoBoneLimb& limb,
+                                                         std::span<const FrameTerm> terms,
+                                                         std::span<const Quat> initial_rotations,
+                                                         std::span<const Quat> global, std::span<const Vec3> pos,
+                                                         std::span<const Quat> local_rotations, double step) {
+  const std::optional<LimbProjection> f =
+      make_projection(s, limb, terms, initial_rotations, global, pos, local_rotations);
+  Quat start[3];
+  if (!f || !f->project(start)) return std::nullopt;
+  const LimbManifold manifold{*f, (f->end_target - f->hip_pos).normalized()};
+  const LimbManifold::State st{start[0], start[1], start[2]};
+  LimbDerivatives out;
+  out.params = manifold.num_params();
+  manifold.derivatives(st, out.gradient, out.hessian);
+  out.differenced = Eigen::Matrix4d::Identity();
+  for (int i = 0; i < out.params; ++i) {
+    double d[4] = {0, 0, 0, 0};
+    d[i] = step;
+    Eigen::Vector4d g;
+    Eigen::Matrix4d unused;
+    manifold.derivatives(manifold.move(st, d), g, unused);
+    for (int j = 0; j < out.params; ++j) out.differenced(j, i) = (g[j] - out.gradient[j]) / step;
+  }
+  return out;
 }
 
 }  // namespace motionmill

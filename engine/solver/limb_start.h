@@ -12,8 +12,8 @@
 //      tip term, keeps its input rotation: its prior optimum);
 //   2. Newton minimises the prior along motions that keep every target met: the swivel
 //      (hip and knee about the hip -> end axis), the thigh's, the shin's and (with a tip,
-//      the toe of a rigid foot) the foot's twist. Analytic gradient; forward-difference
-//      Hessian, then BFGS updates. Three or four parameters, well conditioned: 2-3 steps;
+//      the toe of a rigid foot) the foot's twist. Closed-form gradient and Hessian. Three or
+//      four parameters, well conditioned: 2-3 steps;
 //   3. soft mode: the penalty minimum lies off the targets by nu / (2 lambda weight), nu
 //      the multipliers of step 2's minimum (least squares from the prior's gradient); the
 //      pose moves by the least-norm first-order step that puts the joints there.
@@ -25,6 +25,8 @@
 // knee, a grandchild of hip), optionally a point term on `tip` (a child of end), and any
 // one-sided terms (floors) on joints below them. Anything else (a hand whose chain reaches the
 // spine, a toe planted alone) is not a limb and keeps the plain solve.
+
+#include <Eigen/Core>
 
 #include <optional>
 #include <span>
@@ -60,5 +62,20 @@ std::optional<TwoBoneLimb> find_two_bone_limb(const Skeleton& skeleton, std::spa
 bool limb_minimum(const Skeleton& skeleton, const TwoBoneLimb& limb, std::span<const FrameTerm> terms,
                   double lambda, std::span<const Quat> initial_rotations, std::span<const Quat> global_rotations,
                   std::span<const Vec3> positions, std::span<Quat> local_rotations, int& out_iterations);
+
+// For tests: step 2's gradient and closed-form Hessian at the projected start (`params`
+// coordinates: swivel, thigh, shin, foot twist), and the forward difference of the gradient
+// along the same coordinates with `step` (columns). nullopt when out of reach.
+struct LimbDerivatives {
+  int params = 0;
+  Eigen::Vector4d gradient;
+  Eigen::Matrix4d hessian, differenced;
+};
+std::optional<LimbDerivatives> limb_derivatives_at_start(const Skeleton& skeleton, const TwoBoneLimb& limb,
+                                                         std::span<const FrameTerm> terms,
+                                                         std::span<const Quat> initial_rotations,
+                                                         std::span<const Quat> global_rotations,
+                                                         std::span<const Vec3> positions,
+                                                         std::span<const Quat> local_rotations, double step);
 
 }  // namespace motionmill

@@ -109,6 +109,35 @@ TEST(FindTwoBoneLimb, RecognisesPlantedLegsOnly) {
   EXPECT_FALSE(find_two_bone_limb(s, two_on_ankle, hip_knee).has_value());
 }
 
+// Step 2's closed-form Hessian is the derivative of its gradient along its own moves (the
+// coordinates re-based at each state): compared with forward differences, symmetrised,
+// for the rigid foot (4 coordinates) and the ankle alone (3), at poses whose prior pulls.
+TEST(LimbMinimum, ClosedFormHessianMatchesDifferencesOfTheGradient) {
+  for (const double scale : {0.3, 1.0, 1.6}) {
+    for (const bool tip : {true, false}) {
+      LegPose leg(scale);
+      const Vec3 ankle_target = leg.pos[3] + Vec3(0.05, 0.12, -0.04);
+      const Vec3 toe_target =
+          ankle_target + (Quat(Eigen::AngleAxisd(0.3, Vec3::UnitY())) * (leg.pos[4] - leg.pos[3]));
+      std::vector<FrameTerm> terms = {leg_term(point_term(3, ankle_target))};
+      if (tip) terms.push_back(leg_term(point_term(4, toe_target)));
+      const std::vector<JointIndex> vars = tip ? std::vector<JointIndex>{1, 2, 3} : std::vector<JointIndex>{1, 2};
+      const auto limb = find_two_bone_limb(leg.s, terms, vars);
+      ASSERT_TRUE(limb.has_value());
+      const auto d = limb_derivatives_at_start(leg.s, *limb, terms, leg.rot, leg.global, leg.pos, leg.rot, 1e-7);
+      ASSERT_TRUE(d.has_value());
+      ASSERT_EQ(d->params, tip ? 4 : 3);
+      EXPECT_GT(d->gradient.head(d->params).norm(), 0.05) << "the prior must pull at the start";
+      const Eigen::MatrixXd h = d->hessian.topLeftCorner(d->params, d->params);
+      const Eigen::MatrixXd fd = d->differenced.topLeftCorner(d->params, d->params);
+      const Eigen::MatrixXd sym = 0.5 * (fd + fd.transpose());
+      EXPECT_LT((h - sym).lpNorm<Eigen::Infinity>(), 1e-5 * std::max(1.0, h.lpNorm<Eigen::Infinity>()))
+          << "scale " << scale << (tip ? " rigid foot" : " ankle") << "\nclosed form\n" << h << "\ndifferenced\n" << sym;
+      EXPECT_EQ((h - h.transpose()).lpNorm<Eigen::Infinity>(), 0.0);
+    }
+  }
+}
+
 // Hard mode: the targets are met to rounding, and the prior's gradient is in the row
 // space of the constraint Jacobian (KKT: no feasible direction lowers it).
 TEST(LimbMinimum, HardMeetsTheTargetsAtAConstrainedMinimum) {

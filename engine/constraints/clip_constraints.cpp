@@ -355,7 +355,11 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
 
   // Terms gathered in constraint order, then packed per frame (CSR) keeping that order, so
   // the term order of a frame is deterministic.
-  TermList list;
+  // Per thread and reused: a fresh 2 MB list per clip cost more in page faults than the
+  // terms took to compute.
+  thread_local TermList list;
+  list.terms.clear();
+  list.frame_of.clear();
   list.frames = frames;
   size_t expected = 0;
   for (const Constraint& c : constraints) {

@@ -60,6 +60,7 @@
 
 #include "engine/constraints/constraint.h"
 #include "engine/constraints/frame_term.h"
+#include "engine/core/large_array.h"
 #include "engine/core/result.h"
 #include "engine/kinematics/fk.h"
 #include "engine/skeleton/skeleton.h"
@@ -113,7 +114,7 @@ class ClipConstraints {
  private:
   std::vector<Constraint> constraints_;
   std::vector<size_t> frame_begin_{0};  // CSR: terms of frame f are terms_[b_f, b_{f+1})
-  std::vector<FrameTerm> terms_;
+  LargeVector<FrameTerm> terms_;  // a recycled mapping: ~2 MB per 5000 walking frames
   std::vector<Vec3> anchors_;  // [constraints]: plant anchors (zero for other types)
   int max_rows_ = 0;
   int blend_frames_ = 0;

@@ -1,6 +1,7 @@
 #pragma once
-// LargeVector<T>: std::vector whose big buffers (>= 2 MiB) are mapped on their own and
-// marked MADV_HUGEPAGE, for the [frames x joints] arrays of Motion and Poses.
+// LargeVector<T>: std::vector whose big buffers (>= 1 MiB) are mapped on their own and
+// marked MADV_HUGEPAGE, for the [frames x joints] arrays of Motion and Poses and the
+// per-clip constraint terms.
 //
 // Why: such an array is written once, front to back, right after it is allocated, so
 // every 4 KiB page costs a page fault. On the virtual machines we run on a fault costs
@@ -22,7 +23,9 @@ namespace motionmill {
 
 namespace detail {
 // Bytes from which a buffer gets its own huge-page mapping.
-inline constexpr std::size_t kLargeArrayBytes = std::size_t{2} << 20;
+// From 1 MiB (half a huge page, so at most twice the bytes asked for): the arrays of
+// clips of a few thousand frames are 1-2 MiB, and faulted in anew per clip otherwise.
+inline constexpr std::size_t kLargeArrayBytes = std::size_t{1} << 20;
 // Throws std::bad_alloc like operator new. `alignment` <= 4096 (a power of two).
 void* allocate_large(std::size_t bytes, std::size_t alignment);
 // `bytes` and `alignment`: the values given to allocate_large.

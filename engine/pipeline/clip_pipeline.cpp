@@ -300,7 +300,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
     const Motion transfer_motion = out.motion;  // kept for the metrics (before vs after)
     t0 = Clock::now();
     const RootMap root_map = make_root_map(plan, ground);
-    std::vector<Vec3> mapped_reference(reference_poses->positions.size());
+    LargeVector<Vec3> mapped_reference(reference_poses->positions.size());
     for (size_t i = 0; i < mapped_reference.size(); ++i) mapped_reference[i] = root_map.apply(reference_poses->positions[i]);
     ConstraintContext ctx;
     ctx.target = &target;

@@ -1,6 +1,6 @@
 // LargeVector: big buffers come from their own mapping, small ones from operator new; both
 // behave as std::vector (contents survive growth and shrinking, alignment of the element
-// type, copies and moves), whichever side of the 2 MiB threshold a resize crosses.
+// type, copies and moves), whichever side of the 1 MiB threshold a resize crosses.
 
 #include "engine/core/large_array.h"
 

@@ -77,8 +77,11 @@ Result<ConstraintMetrics> measure_constraints(const ConstraintMetricsInput& in) 
       if (t.ramp >= 1.0) m.max_residual = std::max(m.max_residual, e);
     }
     for (JointIndex j = 0; j < nj; ++j) {
-      const double deg = angle_between(in.transfer->rotation(f, j), in.refined->rotation(f, j)) * 180.0 /
-                         std::numbers::pi;
+      // Most joints are not variables of the solve and keep their rotation exactly; their
+      // angle is exactly 0 anyway (a* a has a zero vector part in floating point).
+      const Quat& a = in.transfer->rotation(f, j);
+      const Quat& b = in.refined->rotation(f, j);
+      const double deg = a.coeffs() == b.coeffs() ? 0.0 : angle_between(a, b) * 180.0 / std::numbers::pi;
       deviation_sum += deg;
       ++deviation_count;
       m.max_deviation_deg = std::max(m.max_deviation_deg, deg);

@@ -16,7 +16,7 @@ inline bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c ==
 inline bool is_line_blank(char c) { return c == ' ' || c == '\t' || c == '\v' || c == '\f'; }
 
 // Clinger's fast path. When [p, end) starts with  -?D*(.D*)?([eE][+-]?D+)?  (at least one
-// digit D in the mantissa) followed by `end` or whitespace, with at most 19 significant digits,
+// digit D in the mantissa) followed by `end` or whitespace, with at most 19 digits in all,
 // a mantissa m <= 2^53 and a decimal exponent |e| <= 22, the value is m * 10^e or m / 10^-e:
 // both operands are exact doubles, so one IEEE operation gives the correctly rounded result,
 // which is the double std::from_chars gives (round to nearest, the default mode). Returns the
@@ -28,33 +28,27 @@ inline const char* parse_decimal_fast(const char* p, const char* end, double& ou
   const char* q = p;
   const bool negative = q != end && *q == '-';
   if (negative) ++q;
+  // Digits accumulate without checks; more than 19 of them (where m could wrap) decline.
   std::uint64_t m = 0;
-  int significant = 0;  // digits in m from its first non-zero one
-  int exp10 = 0;
-  int num_digits = 0;
-  // Returns false when a 20th significant digit would overflow the fast path.
-  auto take = [&](unsigned digit) {
-    if (m == 0 && digit == 0) return true;
-    if (significant == 19) return false;
-    m = m * 10 + digit;
-    ++significant;
-    return true;
-  };
+  const char* const int_begin = q;
   for (; q != end; ++q) {
     const auto digit = static_cast<unsigned>(static_cast<unsigned char>(*q) - '0');
     if (digit > 9) break;
-    if (!take(digit)) return nullptr;
-    ++num_digits;
+    m = m * 10 + digit;
   }
+  int num_digits = static_cast<int>(q - int_begin);
+  int exp10 = 0;
   if (q != end && *q == '.') {
-    for (++q; q != end; ++q) {
+    const char* const frac_begin = ++q;
+    for (; q != end; ++q) {
       const auto digit = static_cast<unsigned>(static_cast<unsigned char>(*q) - '0');
       if (digit > 9) break;
-      if (!take(digit)) return nullptr;
-      ++num_digits;
-      --exp10;
+      m = m * 10 + digit;
     }
+    exp10 = -static_cast<int>(q - frac_begin);
+    num_digits -= exp10;
   }
+  if (num_digits > 19) return nullptr;
   if (num_digits == 0) return nullptr;
   if (q != end && (*q == 'e' || *q == 'E')) {
     ++q;

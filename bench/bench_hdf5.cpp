@@ -75,6 +75,16 @@ const Payload& payload() {
   return *p;
 }
 
+// One archive: create, the skeleton, the clip, close.
+Status write_archive(const std::string& path, const io::ArchiveOptions& options, const Skeleton& skeleton,
+                     const io::ClipRecord& record) {
+  Result<io::ArchiveWriter> w = io::ArchiveWriter::create(path, options);
+  if (!w.ok()) return w.status();
+  MOTIONMILL_RETURN_IF_ERROR(w->write_skeleton("target", skeleton));
+  MOTIONMILL_RETURN_IF_ERROR(w->write_clip(record));
+  return w->close();
+}
+
 void BM_ArchiveWriteClip(benchmark::State& state) {
   const Payload& p = payload();
   if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
@@ -87,12 +97,8 @@ void BM_ArchiveWriteClip(benchmark::State& state) {
   options.overwrite = true;
   std::uintmax_t file_bytes = 0;
   for (auto _ : state) {
-    Result<io::ArchiveWriter> w = io::ArchiveWriter::create(path, options);
-    if (!w.ok()) return state.SkipWithError(w.status().to_string().c_str());
-    Status st = w->write_skeleton("target", p.skeleton);
-    if (st.ok()) st = w->write_clip(p.record);
-    if (st.ok()) st = w->close();
-    if (!st.ok()) return state.SkipWithError(st.to_string().c_str());
+    if (const Status st = write_archive(path, options, p.skeleton, p.record); !st.ok())
+      return state.SkipWithError(st.to_string().c_str());
     state.PauseTiming();
     std::error_code ec;
     file_bytes = std::filesystem::file_size(path, ec);
@@ -143,12 +149,8 @@ void BM_ArchiveWriteConstraints(benchmark::State& state) {
   options.compression = 0;
   options.overwrite = true;
   for (auto _ : state) {
-    Result<io::ArchiveWriter> w = io::ArchiveWriter::create(path, options);
-    if (!w.ok()) return state.SkipWithError(w.status().to_string().c_str());
-    Status st = w->write_skeleton("target", p.skeleton);
-    if (st.ok()) st = w->write_clip(record);
-    if (st.ok()) st = w->close();
-    if (!st.ok()) return state.SkipWithError(st.to_string().c_str());
+    if (const Status st = write_archive(path, options, p.skeleton, record); !st.ok())
+      return state.SkipWithError(st.to_string().c_str());
     state.PauseTiming();
     std::error_code ec;
     std::filesystem::remove(path, ec);

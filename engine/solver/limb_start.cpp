@@ -64,8 +64,7 @@ struct LimbProjection {
 //   thigh   the hip turns about the thigh, the knee's world rotation stays;
 //   shin    the knee turns about the shin, the end's world rotation stays;
 //   foot    (with a tip) the end turns about the end -> tip axis.
-// The gradient of the prior along these is analytic; the Hessian (4 x 4 at most) is a
-// forward difference of it, then BFGS updates.
+// The gradient and Hessian (4 x 4 at most) of the prior along these are closed forms.
 struct LimbManifold {
   const LimbProjection& f;
   Vec3 axis;  // hip -> end target, unit
@@ -142,7 +141,7 @@ struct LimbManifold {
   State move(const State& st, const double* d) const {
     const Vec3 knee = knee_pos(st);
     const Vec3 d1 = (knee - f.hip_pos).normalized(), d2 = (f.end_target - knee).normalized();
-    auto turn = [](double angle, const Vec3& about) {  // the difference steps turn one motion only
+    auto turn = [](double angle, const Vec3& about) {  // a coordinate left at 0 turns nothing
       return angle == 0 ? Quat::Identity() : Quat(Eigen::AngleAxisd(angle, about));
     };
     const Quat swivel = turn(d[0], axis);
@@ -278,10 +277,6 @@ void soft_offset(const LimbManifold& manifold, const LimbManifold::State& st, do
   const Eigen::Matrix<double, 9, 1> delta = c.transpose() * ldlt.solve(offset);
   for (int j = 0; j < cols / 3; ++j) out[j] = (out[j] * so3_exp(delta.segment<3>(3 * j))).normalized();
 }
-
-}  // namespace
-
-namespace {
 
 // The limb's fixed data from the frame's pose and terms; nullopt for a degenerate limb
 // (zero-length bone, tip target on the end target).

@@ -417,24 +417,43 @@ hsize_t chunk_rows(std::span<const hsize_t> dims, hsize_t count) {
   return std::min<hsize_t>({dims[0], hsize_t{1024}, max_rows});
 }
 
+// The chunks of a frame-major float32 dataset of shape `dims` (chunk_rows rows each).
+struct ChunkGrid {
+  size_t count = 0;        // values in the dataset
+  hsize_t rows = 0;        // frames per chunk
+  size_t chunk_elems = 0;  // values per chunk
+  size_t num_chunks = 0;
+  explicit ChunkGrid(std::span<const hsize_t> dims) {
+    hsize_t n = 1;
+    for (const hsize_t d : dims) n *= d;
+    count = static_cast<size_t>(n);
+    rows = chunk_rows(dims, n);
+    chunk_elems = static_cast<size_t>(rows * (n / dims[0]));
+    num_chunks = static_cast<size_t>((dims[0] + rows - 1) / rows);
+  }
+  // Chunk i's values: in place (a chunk of whole rows is contiguous), or for the edge chunk
+  // copied into `padded` with zeros after them (the fill value), as HDF5 stores edge chunks.
+  std::span<const float> values_of(size_t i, const float* values, std::vector<float>& padded) const {
+    const size_t begin = i * chunk_elems;
+    if (begin + chunk_elems <= count) return {values + begin, chunk_elems};
+    padded.assign(chunk_elems, 0.0f);
+    std::copy(values + begin, values + count, padded.begin());
+    return padded;
+  }
+};
+
 // Shuffle + deflate of every chunk done here, in parallel (tbb; the tasks touch no HDF5
 // state), then each chunk handed to H5Dwrite_chunk on this thread with filter mask 0 (all
 // filters of the dataset applied), in chunk order. Batches bound the memory held by
-// compressed chunks to ~kBatch chunks. Edge chunks are padded with zeros (the fill value)
-// to the full chunk size, as HDF5 stores them.
+// compressed chunks to ~kBatch chunks.
 Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const float* values, int level,
                                const Where& where) {
-  hsize_t count = 1;
-  for (const hsize_t d : dims) count *= d;
-  const hsize_t row = count / dims[0];
-  const hsize_t rows = chunk_rows(dims, count);
-  const size_t chunk_elems = static_cast<size_t>(rows * row);
-  const size_t num_chunks = static_cast<size_t>((dims[0] + rows - 1) / rows);
+  const ChunkGrid grid(dims);
   constexpr size_t kBatch = 64;
   std::vector<Result<std::vector<std::uint8_t>>> encoded;
   std::vector<hsize_t> offset(dims.size(), 0);
-  for (size_t first = 0; first < num_chunks; first += kBatch) {
-    const size_t n = std::min(kBatch, num_chunks - first);
+  for (size_t first = 0; first < grid.num_chunks; first += kBatch) {
+    const size_t n = std::min(kBatch, grid.num_chunks - first);
     encoded.assign(n, Result<std::vector<std::uint8_t>>(std::vector<std::uint8_t>()));
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1), [&](const tbb::blocked_range<size_t>& r) {
       std::vector<float> padded;
@@ -442,15 +461,7 @@ Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const fl
         // No exception may leave a tbb task (it would escape write_clip): out of memory
         // becomes this chunk's Status.
         try {
-          const size_t begin = (first + i) * chunk_elems;
-          const size_t avail = std::min(chunk_elems, static_cast<size_t>(count) - begin);
-          std::span<const float> chunk(values + begin, chunk_elems);
-          if (avail < chunk_elems) {
-            padded.assign(chunk_elems, 0.0f);
-            std::copy(values + begin, values + begin + avail, padded.begin());
-            chunk = padded;
-          }
-          encoded[i] = encode_f32_chunk(chunk, level);
+          encoded[i] = encode_f32_chunk(grid.values_of(first + i, values, padded), level);
         } catch (const std::bad_alloc&) {
           encoded[i] = Status(ErrorCode::kInternal, "out of memory while compressing");
         }
@@ -462,7 +473,7 @@ Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const fl
                              "cannot compress chunk " + std::to_string(first + i) + ": " +
                                  encoded[i].status().message());
       const std::vector<std::uint8_t>& bytes = *encoded[i];
-      offset[0] = static_cast<hsize_t>(first + i) * rows;
+      offset[0] = static_cast<hsize_t>(first + i) * grid.rows;
       if (H5Dwrite_chunk(ds, H5P_DEFAULT, 0, offset.data(), bytes.size(), bytes.data()) < 0)
         return hdf5_error(where, "cannot write chunk " + std::to_string(first + i));
     }
@@ -470,25 +481,16 @@ Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const fl
   return {};
 }
 
-// Level 0: each chunk handed to H5Dwrite_chunk straight from `values` (frame-major, so a
-// chunk of whole rows is contiguous), the edge chunk padded with zeros. H5Dwrite would copy
-// every chunk through the chunk cache, zeroing it first (a third of a plain clip's write).
+// Level 0: each chunk handed to H5Dwrite_chunk as it is. H5Dwrite would copy every chunk
+// through the chunk cache, zeroing it first (a third of a plain clip's write).
 Status write_raw_chunks(hid_t ds, std::span<const hsize_t> dims, const float* values, const Where& where) {
-  hsize_t count = 1;
-  for (const hsize_t d : dims) count *= d;
-  const hsize_t rows = chunk_rows(dims, count);
-  const size_t chunk_elems = static_cast<size_t>(rows * (count / dims[0]));
+  const ChunkGrid grid(dims);
   std::vector<hsize_t> offset(dims.size(), 0);
   std::vector<float> padded;
-  for (size_t begin = 0, i = 0; begin < count; begin += chunk_elems, ++i) {
-    const float* chunk = values + begin;
-    if (begin + chunk_elems > count) {
-      padded.assign(chunk_elems, 0.0f);
-      std::copy(values + begin, values + count, padded.begin());
-      chunk = padded.data();
-    }
-    offset[0] = static_cast<hsize_t>(i) * rows;
-    if (H5Dwrite_chunk(ds, H5P_DEFAULT, 0, offset.data(), chunk_elems * sizeof(float), chunk) < 0)
+  for (size_t i = 0; i < grid.num_chunks; ++i) {
+    const std::span<const float> chunk = grid.values_of(i, values, padded);
+    offset[0] = static_cast<hsize_t>(i) * grid.rows;
+    if (H5Dwrite_chunk(ds, H5P_DEFAULT, 0, offset.data(), chunk.size_bytes(), chunk.data()) < 0)
       return hdf5_error(where, "cannot write chunk " + std::to_string(i));
   }
   return {};

@@ -309,18 +309,18 @@ TEST_P(WalkContactsConvergence, EveryConstrainedFrameConvergesInAFewIterations) 
   std::cout << "\n";
   ASSERT_GT(solved, 100);
   // These bounds pin the state measured with the limb start (limb_start.h; its Newton
-  // steps count as iterations): soft 0 / 0 frames non-converged, mean 3.64 / 3.62
+  // steps count as iterations): soft 0 / 0 frames non-converged, mean 3.26 / 3.30
   // iterations on legs x0.8 / x1.2 (11.9 / 11.8, with 7 / 6 frames at max_iterations,
-  // without it); hard mean 8.2 / 9.5 with 32 / 43 frames non-converged (61.8 / 62.1 and
+  // without it); hard mean 7.8 / 9.2 with 32 / 43 frames non-converged (61.8 / 62.1 and
   // 38 / 49 in session 3), every one an ankle target at or beyond the leg's length. So that
   // it cannot get worse unnoticed.
   const double mean = static_cast<double>(total) / static_cast<double>(solved);
   if (!hard) {
     EXPECT_LE(non_converged, 1);
-    EXPECT_LE(mean, 4.2);
+    EXPECT_LE(mean, 3.8);
   } else {
     EXPECT_LE(non_converged, 45);
-    EXPECT_LE(mean, 11.0);
+    EXPECT_LE(mean, 10.5);
   }
 }
 

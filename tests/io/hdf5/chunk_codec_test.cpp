@@ -1,4 +1,5 @@
-// Parallel chunk compression (issue 7): our shuffle + deflate (libdeflate) must give chunks
+// Parallel chunk compression (issue 7): our shuffle + deflate (igzip at level 1, libdeflate
+// above) must give chunks
 // that HDF5's standard filters (zlib inflate) undo to the same values, the datasets must
 // declare those filters, and the stored bytes must not depend on the thread count.
 
@@ -250,6 +251,25 @@ TEST(ChunkCodec, OurStreamInflatesWithZlibUncompressAtEveryLevel) {
   EXPECT_TRUE(back->empty());
 }
 
+// Random bytes do not compress: both encoders must fall back to (nearly) stored data, still a
+// stream zlib inflates. igzip promises the stored-block bound (5 bytes per 65535 plus the
+// zlib header and Adler-32); libdeflate splits blocks its own way, a few bytes more.
+TEST(ChunkCodec, IncompressibleBytesStayWithinTheStoredBlockBoundAtEveryEncoder) {
+  std::mt19937_64 rng(23);
+  std::vector<std::uint8_t> raw((1u << 20) + 7);
+  for (std::uint8_t& b : raw) b = static_cast<std::uint8_t>(rng() >> 56);
+  for (const int level : {1, 2, 9}) {
+    Result<std::vector<std::uint8_t>> z = h5::deflate_bytes(raw, level);
+    ASSERT_TRUE(z.ok()) << z.status().to_string();
+    const size_t stored_bound = raw.size() + 5 * (raw.size() / 65535 + 1) + 6;
+    EXPECT_LE(z->size(), level == 1 ? stored_bound : stored_bound + raw.size() / 1000) << level;
+    std::vector<std::uint8_t> back(raw.size());
+    uLongf size = static_cast<uLongf>(back.size());
+    ASSERT_EQ(uncompress(back.data(), &size, z->data(), static_cast<uLong>(z->size())), Z_OK) << level;
+    EXPECT_EQ(back, raw) << level;
+  }
+}
+
 TEST(ChunkCodec, InflateReportsCorruptAndWrongSizeStreams) {
   const std::vector<float> values = wave(4096, 5);
   const std::span<const std::uint8_t> raw(reinterpret_cast<const std::uint8_t*>(values.data()),
@@ -380,32 +400,37 @@ TEST(ChunkCodec, StoredChunksDoNotDependOnTheThreadCount) {
   const Skeleton skeleton = make_archive_skeleton();
   constexpr long long kFrames = 5000;
   const ClipRecord clip = make_full_clip("walk", skeleton, 5, kFrames);
-  const std::string one = dir.path("one.h5"), many = dir.path("many.h5");
-  {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
-    write_archive(one, 4, clip, skeleton);
-  }
-  {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 4);
-    write_archive(many, 4, clip, skeleton);
-  }
-  H5Handle a(H5Fopen(one.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Kind::kFile);
-  H5Handle b(H5Fopen(many.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Kind::kFile);
-  ASSERT_TRUE(a.valid() && b.valid());
-  for (const char* name : {"clips/walk/local_rotations", "clips/walk/positions", "clips/walk/translations",
-                           "clips/walk/root_translation"}) {
-    H5Handle da(H5Dopen2(a.get(), name, H5P_DEFAULT), H5Kind::kDataset);
-    H5Handle db(H5Dopen2(b.get(), name, H5P_DEFAULT), H5Kind::kDataset);
-    H5Handle space(H5Dget_space(da.get()), H5Kind::kDataspace);
-    const int rank = H5Sget_simple_extent_ndims(space.get());
-    H5Handle dcpl(H5Dget_create_plist(da.get()), H5Kind::kPlist);
-    std::vector<hsize_t> chunk(static_cast<size_t>(rank));
-    ASSERT_EQ(H5Pget_chunk(dcpl.get(), rank, chunk.data()), rank);
-    const std::vector<RawChunk> ca = read_raw_chunks(da.get(), kFrames, chunk[0], rank);
-    const std::vector<RawChunk> cb = read_raw_chunks(db.get(), kFrames, chunk[0], rank);
-    ASSERT_EQ(ca.size(), cb.size()) << name;
-    EXPECT_GE(ca.size(), 2u) << name;
-    for (size_t i = 0; i < ca.size(); ++i) EXPECT_EQ(ca[i].bytes, cb[i].bytes) << name << " chunk " << i;
+  // Level 1 is igzip's encoder, level 4 libdeflate's.
+  for (const int level : {1, 4}) {
+    SCOPED_TRACE("level " + std::to_string(level));
+    const std::string one = dir.path("one" + std::to_string(level) + ".h5");
+    const std::string many = dir.path("many" + std::to_string(level) + ".h5");
+    {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+      write_archive(one, level, clip, skeleton);
+    }
+    {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 4);
+      write_archive(many, level, clip, skeleton);
+    }
+    H5Handle a(H5Fopen(one.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Kind::kFile);
+    H5Handle b(H5Fopen(many.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Kind::kFile);
+    ASSERT_TRUE(a.valid() && b.valid());
+    for (const char* name : {"clips/walk/local_rotations", "clips/walk/positions", "clips/walk/translations",
+                             "clips/walk/root_translation"}) {
+      H5Handle da(H5Dopen2(a.get(), name, H5P_DEFAULT), H5Kind::kDataset);
+      H5Handle db(H5Dopen2(b.get(), name, H5P_DEFAULT), H5Kind::kDataset);
+      H5Handle space(H5Dget_space(da.get()), H5Kind::kDataspace);
+      const int rank = H5Sget_simple_extent_ndims(space.get());
+      H5Handle dcpl(H5Dget_create_plist(da.get()), H5Kind::kPlist);
+      std::vector<hsize_t> chunk(static_cast<size_t>(rank));
+      ASSERT_EQ(H5Pget_chunk(dcpl.get(), rank, chunk.data()), rank);
+      const std::vector<RawChunk> ca = read_raw_chunks(da.get(), kFrames, chunk[0], rank);
+      const std::vector<RawChunk> cb = read_raw_chunks(db.get(), kFrames, chunk[0], rank);
+      ASSERT_EQ(ca.size(), cb.size()) << name;
+      EXPECT_GE(ca.size(), 2u) << name;
+      for (size_t i = 0; i < ca.size(); ++i) EXPECT_EQ(ca[i].bytes, cb[i].bytes) << name << " chunk " << i;
+    }
   }
 }
 

@@ -1,19 +1,39 @@
 #include "engine/motion/motion.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <sstream>
 
+#include <tbb/parallel_for.h>
+
 namespace motionmill {
+
+namespace {
+
+// Fills in parallel blocks: on a long clip the fill is the arrays' first touch, whose page
+// faults dominate it (a 200k-frame clip's rotations are 198 MB), and they then run on
+// every core instead of one.
+template <class T>
+void fill_in_parallel(LargeVector<T>& values, size_t n, const T& value) {
+  values.resize(n);
+  constexpr size_t kBlock = size_t{1} << 16;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, kBlock), [&](const tbb::blocked_range<size_t>& r) {
+    std::fill(values.begin() + static_cast<std::ptrdiff_t>(r.begin()),
+              values.begin() + static_cast<std::ptrdiff_t>(r.end()), value);
+  });
+}
+
+}  // namespace
 
 Motion make_rest_motion(const Skeleton& skeleton, long long num_frames, double fps) {
   Motion m;
   m.fps = fps;
   m.num_joints = skeleton.num_joints();
-  m.root_translations.assign(static_cast<size_t>(num_frames),
-                             skeleton.num_joints() > 0 ? skeleton.offset(0) : Vec3::Zero());
-  m.local_rotations.assign(static_cast<size_t>(num_frames * m.num_joints), Quat::Identity());
+  fill_in_parallel(m.root_translations, static_cast<size_t>(num_frames),
+                   skeleton.num_joints() > 0 ? Vec3(skeleton.offset(0)) : Vec3(Vec3::Zero()));
+  fill_in_parallel(m.local_rotations, static_cast<size_t>(num_frames * m.num_joints), Quat(Quat::Identity()));
   return m;
 }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/parallel_for.h>
+
 #include "engine/math/so3.h"
 #include "engine/skeleton/measure.h"
 
@@ -142,16 +144,20 @@ ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, co
   const int up = axis_index(plan.target->up_axis());
   // Height in the target world = one row of the world-from-reference rotation.
   const Vec3 up_row = w.toRotationMatrix().row(up).transpose();
+  // Each frame's lowest point on its own (in parallel: a serial pass was a fifth of a long
+  // clip's transfer stage at 2 threads); the percentile below is the same at any thread count.
   std::vector<double> lowest(static_cast<size_t>(num_frames));
-  for (long long f = 0; f < num_frames; ++f) {
-    double lo = INFINITY;
-    for (JointIndex j = 0; j < num_ref; ++j) {
-      const Vec3& x = poses.position(f, j);
-      lo = std::min(lo, up_row.dot(x));
-      if (const auto& es = ref.end_site(j)) lo = std::min(lo, up_row.dot(x + poses.global_rotation(f, j) * *es));
+  tbb::parallel_for(tbb::blocked_range<long long>(0, num_frames, 4096), [&](const tbb::blocked_range<long long>& r) {
+    for (long long f = r.begin(); f != r.end(); ++f) {
+      double lo = INFINITY;
+      for (JointIndex j = 0; j < num_ref; ++j) {
+        const Vec3& x = poses.position(f, j);
+        lo = std::min(lo, up_row.dot(x));
+        if (const auto& es = ref.end_site(j)) lo = std::min(lo, up_row.dot(x + poses.global_rotation(f, j) * *es));
+      }
+      lowest[static_cast<size_t>(f)] = lo;
     }
-    lowest[static_cast<size_t>(f)] = lo;
-  }
+  });
   // 2nd percentile: a few glitched frames (a foot through the floor) do not move the floor.
   const auto nth = static_cast<size_t>(std::floor(0.02 * static_cast<double>(num_frames - 1)));
   std::nth_element(lowest.begin(), lowest.begin() + static_cast<long>(nth), lowest.end());

@@ -212,6 +212,7 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
     // their hips too moved whole standing spans, e.g. 20 degrees of knee over the last 200
     // frames of meta27_walk_clap. Clamping each frame's targets instead is not simple either:
     // README "Constraints in numbers".)
+  
     constexpr double kReach = 0.995, kStraight = 1.0 - 1e-6;
     struct Limb {
       size_t plant;
@@ -266,6 +267,72 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
   return anchor;
 }
 
+// The distance from the hip a leg of length `leg` holds an ankle target at distance d
+// to: d itself up to (1 - kSoftReach) of the length, then eased towards the length. The
+// ease is C1 (a hard clamp would start moving the foot with a kink in its velocity, i.e.
+// an acceleration spike at the frame it starts).
+double eased_reach(double d, double leg) {
+  constexpr double kSoftReach = 0.002, kStraight = 1.0 - 1e-6;
+  const double width = kSoftReach * leg, knee = kStraight * leg - width;
+  return d <= knee ? d : knee + width * (1.0 - std::exp(-(d - knee) / width));
+}
+
+// The rigid foot (ankle target `ankle`, toe target `toe`) moved the least until the ankle
+// is eased_reach(|ankle - hip|) from the hip of a leg of length `leg`: a turn about the toe
+// by theta towards the hip, then a shift of both joints by s straight at the hip, over
+// theta minimising kToeWeight * s^2 + |ankle move|^2. Turning alone jumps where the foot
+// is nearly in line with the leg (a toe-first landing: only a large turn shortens the
+// reach there); shifting alone lets a planted toe slide; the weighted least move turns
+// where turning is cheap. Deterministic: a fixed grid, then golden-section refinement.
+void fit_foot_into_reach(const Vec3& hip, double leg, Vec3& ankle, Vec3& toe) {
+  constexpr double kToeWeight = 100;
+  const Vec3 foot = ankle - toe, to_hip = hip - toe;
+  const double d = (ankle - hip).norm(), radius = eased_reach(d, leg);
+  if (!(d > radius) || !(radius > 0)) return;
+  const double length = foot.norm();
+  Vec3 axis = foot.cross(to_hip);
+  const double axis_norm = axis.norm();
+  const double alpha = std::atan2(axis_norm, foot.dot(to_hip));  // the foot's angle off the hip
+  const bool can_turn = length > 0 && axis_norm > 1e-12 * length * to_hip.norm();
+  if (can_turn) axis /= axis_norm;
+  auto turned = [&](double theta) {
+    return can_turn ? Vec3(toe + Eigen::AngleAxisd(theta, axis) * foot) : ankle;
+  };
+  // Cost of a turn by theta followed by the shift that brings the ankle onto the sphere.
+  auto cost = [&](double theta) {
+    const Vec3 a = turned(theta);
+    const double shift = std::max(0.0, (a - hip).norm() - radius);
+    const Vec3 n = (hip - a).normalized();
+    return kToeWeight * shift * shift + (a + shift * n - ankle).squaredNorm();
+  };
+  double theta = 0;
+  if (can_turn) {
+    constexpr int kGrid = 32;
+    int best = 0;
+    double best_cost = cost(0);
+    for (int i = 1; i <= kGrid; ++i) {
+      const double c = cost(alpha * i / kGrid);
+      if (c < best_cost) best_cost = c, best = i;
+    }
+    double lo = alpha * std::max(0, best - 1) / kGrid, hi = alpha * std::min(kGrid, best + 1) / kGrid;
+    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+    double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), c1 = cost(x1), c2 = cost(x2);
+    for (int it = 0; it < 40; ++it) {
+      if (c1 <= c2) {
+        hi = x2, x2 = x1, c2 = c1, x1 = hi - g * (hi - lo), c1 = cost(x1);
+      } else {
+        lo = x1, x1 = x2, c1 = c2, x2 = lo + g * (hi - lo), c2 = cost(x2);
+      }
+    }
+    theta = best_cost <= std::min(c1, c2) ? alpha * best / kGrid : (c1 <= c2 ? x1 : x2);
+  }
+  const Vec3 a = turned(theta);
+  const double shift = std::max(0.0, (a - hip).norm() - radius);
+  const Vec3 move = shift * (hip - a).normalized();
+  toe += move;
+  ankle = a + move;
+}
+
 // Terms as generated (constraint by constraint), with their frames; packed per frame by
 // a stable counting sort (one allocation each instead of a small vector per frame).
 struct TermList {
@@ -285,10 +352,19 @@ struct TermList {
 // So the two targets are a rigid foot on every frame (no conflict in hard mode), each joint
 // holds its anchor over its own span, the foot keeps the transfer's orientation while only
 // one of its joints is down (heel strike, heel off), and everything is continuous in time.
-void add_foot_pair(const std::vector<Constraint>& cs, size_t a, size_t b, const std::vector<Vec3>& anchors,
-                   const Poses& unc, int blend, const std::vector<JointIndex>& chain_root,
-                   TermList& out) {
+void add_foot_pair(const Skeleton& s, const std::vector<Constraint>& cs, size_t a, size_t b,
+                   const std::vector<Vec3>& anchors, const Poses& unc, int blend,
+                   const std::vector<JointIndex>& chain_root, TermList& out) {
   const long long frames = out.frames;
+  // The leg above the foot's ankle (the parent of the two): hip and reach, as plant_anchors.
+  const JointIndex ankle = s.parent(cs[a].joints[0]) == cs[b].joints[0] ? cs[b].joints[0] : cs[a].joints[0];
+  JointIndex hip = ankle;
+  double leg_length = 0;
+  for (int bone = 0; bone < 2 && hip != kNoParent && s.parent(hip) != kNoParent; ++bone) {
+    leg_length += s.offset(hip).norm();
+    hip = s.parent(hip);
+  }
+  if (hip == ankle) hip = kNoParent;
   const long long lo = std::max<long long>(0, std::min(cs[a].first, cs[b].first) - blend);
   const long long hi = std::min<long long>(frames - 1, std::max(cs[a].last, cs[b].last) + blend);
   for (long long f = lo; f <= hi; ++f) {
@@ -305,8 +381,17 @@ void add_foot_pair(const std::vector<Constraint>& cs, size_t a, size_t b, const 
     const Vec3 bone_u = uf - ul, bone_a = anchors[follow] - anchors[lead];
     const double length = bone_u.norm();
     Vec3 dir = (1.0 - s_follow) * bone_u + s_follow * bone_a;
-    const Vec3 follow_target =
+    Vec3 follow_target =
         dir.norm() > 1e-12 * std::max(1.0, length) ? Vec3(lead_target + length * dir.normalized()) : Vec3(lead_target + bone_u);
+    Vec3 lead_fitted = lead_target;
+    if (hip != kNoParent && s_lead >= 1.0) {
+      // The foot in reach of its hip on the leader's own span.
+      const Vec3& h = unc.position(f, hip);
+      if (jl == ankle)
+        fit_foot_into_reach(h, leg_length, lead_fitted, follow_target);
+      else
+        fit_foot_into_reach(h, leg_length, follow_target, lead_fitted);
+    }
     // Constraint order within the frame, as for every other constraint.
     for (size_t which : {std::min(a, b), std::max(a, b)}) {
       FrameTerm t;
@@ -314,7 +399,7 @@ void add_foot_pair(const std::vector<Constraint>& cs, size_t a, size_t b, const 
       t.constraint = static_cast<int>(which);
       t.joint = cs[which].joints[0];
       t.chain_root = chain_root[static_cast<size_t>(t.joint)];
-      t.target = which == lead ? lead_target : follow_target;
+      t.target = which == lead ? lead_fitted : follow_target;
       // The follower is held as long as the leader is (rigid foot), at the leader's factor.
       t.ramp = which == lead ? s_lead : std::max(s_follow, s_lead);
       t.weight = cs[which].weight * t.ramp;
@@ -380,7 +465,7 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
     const JointIndex j0 = c.joints[0];
     const Vec3 plant_point = out.anchors_[ci];
     if (c.type == ConstraintType::kPlant && partner[ci] < constraints.size()) {
-      if (partner[ci] > ci) add_foot_pair(constraints, ci, partner[ci], out.anchors_, unc, blend, chain_root, list);
+      if (partner[ci] > ci) add_foot_pair(target, constraints, ci, partner[ci], out.anchors_, unc, blend, chain_root, list);
       continue;
     }
     const long long lo = std::max<long long>(0, c.first - blend);

@@ -183,6 +183,57 @@ TEST(ClipConstraints, AnkleAndToePlantsHoldOneRigidFoot) {
   EXPECT_TRUE(cc->terms(36).empty());
 }
 
+// Heel off: the toe stays planted while the hips walk on, and the ankle, following the
+// toe as a rigid foot, ends up beyond the leg's reach. On the toe's span the foot is moved
+// into reach (the hard solve cannot converge otherwise), mostly by turning about the toe:
+// the toe barely leaves its anchor, the foot stays rigid and the targets stay continuous.
+TEST(ClipConstraints, AFootBeyondTheLegsReachIsTurnedIntoReachAboutItsToe) {
+  Fixture fx;
+  for (long long f = 0; f < 40; ++f)  // a long stride: the hips move 0.04 per frame
+    fx.m.root_translations[static_cast<size_t>(f)] = Vec3(0.04 * static_cast<double>(f), 1.0, 0);
+  fx.poses = compute_poses(fx.s, fx.m);
+  Constraint ankle, toe;
+  ankle.type = toe.type = ConstraintType::kPlant;
+  ankle.joints = {2};
+  ankle.first = 5;
+  ankle.last = 12;
+  toe.joints = {3};
+  toe.first = 5;
+  toe.last = 36;
+  Result<ClipConstraints> cc = ClipConstraints::build({ankle, toe}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  const double leg = fx.s.offset(1).norm() + fx.s.offset(2).norm(), bone = fx.s.offset(3).norm();
+  const Vec3 toe_anchor = cc->plant_anchor(1);
+  const Vec3 foot = fx.poses.position(20, 2) - fx.poses.position(20, 3);  // the transfer's foot (constant)
+  int fitted = 0;
+  double toe_slide = 0, ankle_move = 0;
+  Vec3 previous = Vec3::Zero();
+  for (long long f = 5; f <= 36; ++f) {
+    const FrameTerm* by_joint[4] = {nullptr, nullptr, nullptr, nullptr};
+    for (const FrameTerm& t : cc->terms(f)) by_joint[t.joint] = &t;
+    ASSERT_TRUE(by_joint[2] != nullptr && by_joint[3] != nullptr) << f;
+    const Vec3& a = by_joint[2]->target;
+    const Vec3& t = by_joint[3]->target;
+    const Vec3& hip = fx.poses.position(f, 0);
+    EXPECT_NEAR((a - t).norm(), bone, 1e-12) << "rigid foot, frame " << f;
+    EXPECT_LT((a - hip).norm(), leg) << "ankle in reach, frame " << f;
+    const bool beyond = (toe_anchor + foot - hip).norm() > leg;  // where the foot as is would be
+    if (beyond) {
+      ++fitted;
+      EXPECT_GT((a - (toe_anchor + foot)).norm(), 1e-6) << f;
+    }
+    toe_slide = std::max(toe_slide, (t - toe_anchor).norm());
+    if (f >= 17) ankle_move = std::max(ankle_move, (a - (toe_anchor + foot)).norm());
+    if (f > 17) {  // after the ankle's own ramp: no step larger than the hips' (0.04)
+      EXPECT_LT((a - previous).norm(), 0.06) << "continuous, frame " << f;
+    }
+    previous = a;
+  }
+  EXPECT_GE(fitted, 3);
+  EXPECT_GT(ankle_move, 0.01);
+  EXPECT_LT(toe_slide, 0.05 * ankle_move) << "the toe moves " << toe_slide << ", the ankle " << ankle_move;
+}
+
 TEST(ClipConstraints, TouchTargetsSitAroundTheUnconstrainedMidpoint) {
   Fixture fx;
   Constraint touch;

@@ -237,7 +237,9 @@ TEST_P(WalkFeet, PlantsRemoveSkatingWithoutPenetrationOrJitter) {
   std::cout << "  jitter over frames 2..F-2 (without the rest-pose frame 0): " << walk_jitter << "\n";
   EXPECT_LE(walk_jitter, 1.5);
   EXPECT_GE(plants, 6);
-  EXPECT_LE(m->foot_skate_after, 0.1 * m->foot_skate_before);
+  // Measured: 1.2e-5 / 1.7e-5 after 0.0121 / 0.0165 (9.2e-5 / 1.5e-4 before the feet were
+  // fitted into the leg's reach: the hard solve could not hold a heel-off toe).
+  EXPECT_LE(m->foot_skate_after, 0.002 * m->foot_skate_before);
   EXPECT_LE(m->max_floor_penetration, 0.002 * c.height);
   EXPECT_LE(m->jitter_ratio, 1.5);
 }
@@ -309,18 +311,19 @@ TEST_P(WalkContactsConvergence, EveryConstrainedFrameConvergesInAFewIterations) 
   std::cout << "\n";
   ASSERT_GT(solved, 100);
   // These bounds pin the state measured with the limb start (limb_start.h; its Newton
-  // steps count as iterations): soft 0 / 0 frames non-converged, mean 3.26 / 3.30
-  // iterations on legs x0.8 / x1.2 (11.9 / 11.8, with 7 / 6 frames at max_iterations,
-  // without it); hard mean 7.8 / 9.2 with 32 / 43 frames non-converged (61.8 / 62.1 and
-  // 38 / 49 in session 3), every one an ankle target at or beyond the leg's length. So that
-  // it cannot get worse unnoticed.
+  // steps count as iterations) and the feet fitted into reach (clip_constraints.cpp):
+  // soft 0 / 0 frames non-converged, mean 3.04 / 3.00 iterations on legs x0.8 / x1.2
+  // (11.9 / 11.8, with 7 / 6 frames at max_iterations, without the limb start); hard mean
+  // 3.04 / 3.35 with 0 / 2 frames non-converged (7.8 / 9.2 and 32 / 43 before the feet were
+  // fitted into reach: every one a heel-off ankle beyond the leg's length). So that it
+  // cannot get worse unnoticed.
   const double mean = static_cast<double>(total) / static_cast<double>(solved);
   if (!hard) {
     EXPECT_LE(non_converged, 1);
-    EXPECT_LE(mean, 3.8);
+    EXPECT_LE(mean, 3.4);
   } else {
-    EXPECT_LE(non_converged, 45);
-    EXPECT_LE(mean, 10.5);
+    EXPECT_LE(non_converged, 4);
+    EXPECT_LE(mean, 3.8);
   }
 }
 

@@ -298,12 +298,18 @@ void fit_foot_into_reach(const Vec3& hip, double leg, Vec3& ankle, Vec3& toe) {
   auto turned = [&](double theta) {
     return can_turn ? Vec3(toe + Eigen::AngleAxisd(theta, axis) * foot) : ankle;
   };
-  // Cost of a turn by theta followed by the shift that brings the ankle onto the sphere.
+  // The shift of both joints that brings an ankle at `a` onto the sphere (zero inside it;
+  // then a may even sit on the hip, where no direction exists).
+  auto shift_of = [&](const Vec3& a) {
+    const Vec3 v = hip - a;
+    const double over = v.norm() - radius;
+    return over > 0 ? Vec3(over * v / v.norm()) : Vec3(Vec3::Zero());
+  };
+  // Cost of a turn by theta followed by that shift.
   auto cost = [&](double theta) {
     const Vec3 a = turned(theta);
-    const double shift = std::max(0.0, (a - hip).norm() - radius);
-    const Vec3 n = (hip - a).normalized();
-    return kToeWeight * shift * shift + (a + shift * n - ankle).squaredNorm();
+    const Vec3 shift = shift_of(a);
+    return kToeWeight * shift.squaredNorm() + (a + shift - ankle).squaredNorm();
   };
   double theta = 0;
   if (can_turn) {
@@ -327,8 +333,7 @@ void fit_foot_into_reach(const Vec3& hip, double leg, Vec3& ankle, Vec3& toe) {
     theta = best_cost <= std::min(c1, c2) ? alpha * best / kGrid : (c1 <= c2 ? x1 : x2);
   }
   const Vec3 a = turned(theta);
-  const double shift = std::max(0.0, (a - hip).norm() - radius);
-  const Vec3 move = shift * (hip - a).normalized();
+  const Vec3 move = shift_of(a);
   toe += move;
   ankle = a + move;
 }

@@ -210,8 +210,8 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
     // dead straight (kStraight), where no pose is strictly inside the reach and the hard
     // solve cannot converge. (Ramp frames are not checked: keeping the anchor in reach of
     // their hips too moved whole standing spans, e.g. 20 degrees of knee over the last 200
-    // frames of meta27_walk_clap. Clamping each frame's targets instead is not simple either:
-    // README "Constraints in numbers".)
+    // frames of meta27_walk_clap. A rigid foot whose ankle follows its toe beyond reach is
+    // fitted per frame instead: fit_foot_into_reach.)
   
     constexpr double kReach = 0.995, kStraight = 1.0 - 1e-6;
     struct Limb {

@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <map>
 
+#include <tbb/task_group.h>
+
 #include "engine/recover/recover.h"
 #include "io/bvh/bvh_reader.h"
 #include "io/common/text_file.h"
@@ -63,16 +65,23 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
   const std::string_view bytes(file.data(), file.size());
   LoadedClip clip;
   clip.task = task;
-  clip.source_sha256 = sha256_hex(bytes);
   clip.length_unit = options_.length_unit;
   const std::string ext = lower_extension(task.source);
   if (ext == ".bvh") {
-    MOTIONMILL_ASSIGN_OR_RETURN(BvhData bvh, parse_bvh(bytes, task.source));
-    clip.skeleton = std::move(bvh.skeleton);
-    clip.motion = std::move(bvh.motion);
-    clip.warnings = std::move(bvh.warnings);
+    // The hash runs as a task beside the parse: a long file's parse is parallel and its
+    // hash cannot be (a fifth of a 200k-frame clip's read stage at 2 threads). At one
+    // thread the two run one after the other; the values are the same either way.
+    tbb::task_group hashing;
+    hashing.run([&] { clip.source_sha256 = sha256_hex(bytes); });
+    Result<BvhData> bvh = parse_bvh(bytes, task.source);
+    hashing.wait();
+    if (!bvh.ok()) return std::move(bvh).take_status();
+    clip.skeleton = std::move(bvh->skeleton);
+    clip.motion = std::move(bvh->motion);
+    clip.warnings = std::move(bvh->warnings);
     return clip;
   }
+  clip.source_sha256 = sha256_hex(bytes);
   Result<PositionsData> positions = ext == ".npy" ? parse_npy(bytes, task.source) : parse_csv(bytes, task.source);
   if (!positions.ok()) return std::move(positions).take_status();
   const SkeletonDesc& topology = *options_.positions_topology;

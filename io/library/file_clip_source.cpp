@@ -68,13 +68,20 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
   clip.length_unit = options_.length_unit;
   const std::string ext = lower_extension(task.source);
   if (ext == ".bvh") {
-    // The hash runs as a task beside the parse: a long file's parse is parallel and its
-    // hash cannot be (a fifth of a 200k-frame clip's read stage at 2 threads). At one
+    // A file long enough for a parallel parse is hashed by a task beside it (the hash
+    // cannot be parallel: a fifth of a 200k-frame clip's read stage at 2 threads). At one
     // thread the two run one after the other; the values are the same either way.
-    tbb::task_group hashing;
-    hashing.run([&] { clip.source_sha256 = sha256_hex(bytes); });
-    Result<BvhData> bvh = parse_bvh(bytes, task.source);
-    hashing.wait();
+    Result<BvhData> bvh = [&]() -> Result<BvhData> {
+      if (static_cast<long long>(bytes.size()) < BvhReadOptions{}.parallel_min_bytes) {
+        clip.source_sha256 = sha256_hex(bytes);
+        return parse_bvh(bytes, task.source);
+      }
+      tbb::task_group hashing;
+      hashing.run([&] { clip.source_sha256 = sha256_hex(bytes); });
+      Result<BvhData> parsed = parse_bvh(bytes, task.source);
+      hashing.wait();
+      return parsed;
+    }();
     if (!bvh.ok()) return std::move(bvh).take_status();
     clip.skeleton = std::move(bvh->skeleton);
     clip.motion = std::move(bvh->motion);

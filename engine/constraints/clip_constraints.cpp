@@ -280,12 +280,12 @@ double eased_reach(double d, double leg) {
 // The rigid foot (ankle target `ankle`, toe target `toe`) moved the least until the ankle
 // is eased_reach(|ankle - hip|) from the hip of a leg of length `leg`: a turn about the toe
 // by theta towards the hip, then a shift of both joints by s straight at the hip, over
-// theta minimising kToeWeight * s^2 + |ankle move|^2. Turning alone jumps where the foot
-// is nearly in line with the leg (a toe-first landing: only a large turn shortens the
-// reach there); shifting alone lets a planted toe slide; the weighted least move turns
-// where turning is cheap. Deterministic: a fixed grid, then golden-section refinement.
-void fit_foot_into_reach(const Vec3& hip, double leg, Vec3& ankle, Vec3& toe) {
-  constexpr double kToeWeight = 100;
+// theta minimising toe_weight * s^2 + |ankle move|^2 (toe_weight 0: the shift alone, the
+// least move of the ankle). Turning alone jumps where the foot is nearly in line with the
+// leg (a toe-first landing: only a large turn shortens the reach there); shifting alone
+// lets a planted toe slide; the weighted least move turns where turning is cheap.
+// Deterministic: a fixed grid, then golden-section refinement.
+void fit_foot_into_reach(const Vec3& hip, double leg, double toe_weight, Vec3& ankle, Vec3& toe) {
   const Vec3 foot = ankle - toe, to_hip = hip - toe;
   const double d = (ankle - hip).norm(), radius = eased_reach(d, leg);
   if (!(d > radius) || !(radius > 0)) return;
@@ -309,7 +309,7 @@ void fit_foot_into_reach(const Vec3& hip, double leg, Vec3& ankle, Vec3& toe) {
   auto cost = [&](double theta) {
     const Vec3 a = turned(theta);
     const Vec3 shift = shift_of(a);
-    return kToeWeight * shift.squaredNorm() + (a + shift - ankle).squaredNorm();
+    return toe_weight * shift.squaredNorm() + (a + shift - ankle).squaredNorm();
   };
   double theta = 0;
   if (can_turn) {
@@ -389,13 +389,18 @@ void add_foot_pair(const Skeleton& s, const std::vector<Constraint>& cs, size_t 
     Vec3 follow_target =
         dir.norm() > 1e-12 * std::max(1.0, length) ? Vec3(lead_target + length * dir.normalized()) : Vec3(lead_target + bone_u);
     Vec3 lead_fitted = lead_target;
-    if (hip != kNoParent && s_lead >= 1.0) {
-      // The foot in reach of its hip on the leader's own span.
+    if (hip != kNoParent) {
+      // The foot in reach of its hip. On the leader's span the toe's move weighs 100x the
+      // ankle's (a planted toe should not slide); on the ramps the contact is not held yet
+      // and the weight eases in with the ramp (s^8: 43 at s = 0.9, 0.4 at 0.5), so the foot
+      // is mostly shifted there: weighing the toe fully on the ramps turned the foot of a
+      // toe-first landing far ahead of the contact (jumping_fair1's jitter_ratio 5.6 -> 10).
+      const double toe_weight = 100.0 * std::pow(s_lead, 8);
       const Vec3& h = unc.position(f, hip);
       if (jl == ankle)
-        fit_foot_into_reach(h, leg_length, lead_fitted, follow_target);
+        fit_foot_into_reach(h, leg_length, toe_weight, lead_fitted, follow_target);
       else
-        fit_foot_into_reach(h, leg_length, follow_target, lead_fitted);
+        fit_foot_into_reach(h, leg_length, toe_weight, follow_target, lead_fitted);
     }
     // Constraint order within the frame, as for every other constraint.
     for (size_t which : {std::min(a, b), std::max(a, b)}) {

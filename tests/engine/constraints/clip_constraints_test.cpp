@@ -184,9 +184,10 @@ TEST(ClipConstraints, AnkleAndToePlantsHoldOneRigidFoot) {
 }
 
 // Heel off: the toe stays planted while the hips walk on, and the ankle, following the
-// toe as a rigid foot, ends up beyond the leg's reach. On the toe's span the foot is moved
-// into reach (the hard solve cannot converge otherwise), mostly by turning about the toe:
-// the toe barely leaves its anchor, the foot stays rigid and the targets stay continuous.
+// toe as a rigid foot, ends up beyond the leg's reach. The foot is moved into reach (the
+// hard solve cannot converge otherwise), on the toe's span mostly by turning about the
+// toe: the toe barely leaves its anchor, the targets stay continuous; the foot is rigid
+// and in reach on the ramps too.
 TEST(ClipConstraints, AFootBeyondTheLegsReachIsTurnedIntoReachAboutItsToe) {
   Fixture fx;
   for (long long f = 0; f < 40; ++f)  // a long stride: the hips move 0.04 per frame
@@ -208,7 +209,7 @@ TEST(ClipConstraints, AFootBeyondTheLegsReachIsTurnedIntoReachAboutItsToe) {
   int fitted = 0;
   double toe_slide = 0, ankle_move = 0;
   Vec3 previous = Vec3::Zero();
-  for (long long f = 5; f <= 36; ++f) {
+  for (long long f = 1; f < 40; ++f) {  // the spans and their ramps
     const FrameTerm* by_joint[4] = {nullptr, nullptr, nullptr, nullptr};
     for (const FrameTerm& t : cc->terms(f)) by_joint[t.joint] = &t;
     ASSERT_TRUE(by_joint[2] != nullptr && by_joint[3] != nullptr) << f;
@@ -222,9 +223,9 @@ TEST(ClipConstraints, AFootBeyondTheLegsReachIsTurnedIntoReachAboutItsToe) {
       ++fitted;
       EXPECT_GT((a - (toe_anchor + foot)).norm(), 1e-6) << f;
     }
-    toe_slide = std::max(toe_slide, (t - toe_anchor).norm());
+    if (f >= 5 && f <= 36) toe_slide = std::max(toe_slide, (t - toe_anchor).norm());
     if (f >= 17) ankle_move = std::max(ankle_move, (a - (toe_anchor + foot)).norm());
-    if (f > 17) {  // after the ankle's own ramp: no step larger than the hips' (0.04)
+    if (f > 17 && f <= 36) {  // between the ramps: no step much larger than the hips' (0.04)
       EXPECT_LT((a - previous).norm(), 0.06) << "continuous, frame " << f;
     }
     previous = a;

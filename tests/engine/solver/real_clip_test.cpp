@@ -238,7 +238,8 @@ TEST_P(WalkFeet, PlantsRemoveSkatingWithoutPenetrationOrJitter) {
   EXPECT_LE(walk_jitter, 1.5);
   EXPECT_GE(plants, 6);
   // Measured: 1.2e-5 / 1.7e-5 after 0.0121 / 0.0165 (9.2e-5 / 1.5e-4 before the feet were
-  // fitted into the leg's reach: the hard solve could not hold a heel-off toe).
+  // fitted into the leg's reach: the hard solve could not hold a heel-off toe); the walk
+  // jitter below 1.18 / 1.06 (1.18 / 1.36 before).
   EXPECT_LE(m->foot_skate_after, 0.002 * m->foot_skate_before);
   EXPECT_LE(m->max_floor_penetration, 0.002 * c.height);
   EXPECT_LE(m->jitter_ratio, 1.5);
@@ -312,19 +313,14 @@ TEST_P(WalkContactsConvergence, EveryConstrainedFrameConvergesInAFewIterations) 
   ASSERT_GT(solved, 100);
   // These bounds pin the state measured with the limb start (limb_start.h; its Newton
   // steps count as iterations) and the feet fitted into reach (clip_constraints.cpp):
-  // soft 0 / 0 frames non-converged, mean 3.04 / 3.00 iterations on legs x0.8 / x1.2
-  // (11.9 / 11.8, with 7 / 6 frames at max_iterations, without the limb start); hard mean
-  // 3.04 / 3.35 with 0 / 2 frames non-converged (7.8 / 9.2 and 32 / 43 before the feet were
-  // fitted into reach: every one a heel-off ankle beyond the leg's length). So that it
-  // cannot get worse unnoticed.
+  // 0 / 0 frames non-converged and a mean of 3.04 / 2.99 iterations on legs x0.8 / x1.2,
+  // soft and hard alike (without the limb start, soft: 11.9 / 11.8 with 7 / 6 frames at
+  // max_iterations; without the fit, hard: 7.8 / 9.2 with 32 / 43 frames non-converged,
+  // every one a heel-off ankle beyond the leg's length). So that it cannot get worse
+  // unnoticed.
   const double mean = static_cast<double>(total) / static_cast<double>(solved);
-  if (!hard) {
-    EXPECT_LE(non_converged, 1);
-    EXPECT_LE(mean, 3.4);
-  } else {
-    EXPECT_LE(non_converged, 4);
-    EXPECT_LE(mean, 3.8);
-  }
+  EXPECT_LE(non_converged, 1) << (hard ? "hard" : "soft");
+  EXPECT_LE(mean, 3.4) << (hard ? "hard" : "soft");
 }
 
 INSTANTIATE_TEST_SUITE_P(LegsAndMode, WalkContactsConvergence,

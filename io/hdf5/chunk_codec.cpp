@@ -50,8 +50,8 @@ libdeflate_decompressor* thread_decompressor() {
   return d.get();
 }
 
-std::vector<std::uint8_t>& thread_scratch() {
-  thread_local std::vector<std::uint8_t> scratch;
+LargeVector<std::uint8_t>& thread_scratch() {
+  thread_local LargeVector<std::uint8_t> scratch;
   return scratch;
 }
 
@@ -115,7 +115,9 @@ void unshuffle_bytes(std::span<const std::uint8_t> in, std::size_t type_size, st
   if (tail > 0) std::memcpy(out.data() + n * type_size, in.data() + n * type_size, tail);
 }
 
-Result<std::vector<std::uint8_t>> deflate_bytes(std::span<const std::uint8_t> in, int level) {
+namespace {
+
+Status deflate_into(std::span<const std::uint8_t> in, int level, LargeVector<std::uint8_t>& out) {
   if (level < 1 || level > 9)
     return codec_error(ErrorCode::kInvalidArgument, "deflate level " + std::to_string(level) + " is not in 1..9");
   if (in.size() > kMaxChunkBytes)
@@ -125,19 +127,26 @@ Result<std::vector<std::uint8_t>> deflate_bytes(std::span<const std::uint8_t> in
   if (level != 1 && c == nullptr)
     return codec_error(ErrorCode::kInternal, "cannot allocate a libdeflate compressor (level " +
                                                  std::to_string(level) + ", out of memory)");
-  // Compress into this thread's scratch buffer (sized to the worst case once), then copy
-  // out exactly the stream: the chunk handed back holds no slack, and no per-chunk
-  // zero-fill of a bound-sized buffer.
-  std::vector<std::uint8_t>& scratch = thread_scratch();
+  // Straight into `out`, sized to the worst case (LargeVector does not zero-fill it; a
+  // reused buffer does not reallocate), then cut to the stream.
   const std::size_t bound = zlib_bound(c, in.size());
-  if (scratch.size() < bound) scratch.resize(bound);
-  const std::size_t n = level == 1 ? igzip_level1(in, std::span(scratch.data(), bound))
-                                   : libdeflate_zlib_compress(c, in.data(), in.size(), scratch.data(), bound);
+  out.resize(bound);
+  const std::size_t n = level == 1 ? igzip_level1(in, std::span(out.data(), bound))
+                                   : libdeflate_zlib_compress(c, in.data(), in.size(), out.data(), bound);
   if (n == 0)  // cannot happen with a buffer of zlib_bound bytes
     return codec_error(ErrorCode::kInternal, std::string(level == 1 ? "igzip" : "libdeflate") +
                                                  " did not fit a zlib stream into the bound of " +
                                                  std::to_string(bound) + " bytes");
-  return std::vector<std::uint8_t>(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(n));
+  out.resize(n);
+  return {};
+}
+
+}  // namespace
+
+Result<std::vector<std::uint8_t>> deflate_bytes(std::span<const std::uint8_t> in, int level) {
+  LargeVector<std::uint8_t>& scratch = thread_scratch();
+  MOTIONMILL_RETURN_IF_ERROR(deflate_into(in, level, scratch));
+  return std::vector<std::uint8_t>(scratch.begin(), scratch.end());
 }
 
 Result<std::vector<std::uint8_t>> inflate_bytes(std::span<const std::uint8_t> in, std::size_t decoded_size) {
@@ -162,12 +171,20 @@ Result<std::vector<std::uint8_t>> inflate_bytes(std::span<const std::uint8_t> in
   return out;
 }
 
-Result<std::vector<std::uint8_t>> encode_f32_chunk(std::span<const float> values, int level) {
+Status encode_f32_chunk_into(std::span<const float> values, int level, LargeVector<std::uint8_t>& out) {
   const std::span<const std::uint8_t> raw(reinterpret_cast<const std::uint8_t*>(values.data()),
                                           values.size() * sizeof(float));
-  std::vector<std::uint8_t> shuffled(raw.size());
+  // This thread's shuffle buffer: no allocation nor zero-fill per chunk.
+  thread_local LargeVector<std::uint8_t> shuffled;
+  shuffled.resize(raw.size());
   shuffle_bytes(raw, sizeof(float), shuffled);
-  return deflate_bytes(shuffled, level);
+  return deflate_into(shuffled, level, out);
+}
+
+Result<std::vector<std::uint8_t>> encode_f32_chunk(std::span<const float> values, int level) {
+  LargeVector<std::uint8_t>& scratch = thread_scratch();
+  MOTIONMILL_RETURN_IF_ERROR(encode_f32_chunk_into(values, level, scratch));
+  return std::vector<std::uint8_t>(scratch.begin(), scratch.end());
 }
 
 }  // namespace motionmill::io::h5

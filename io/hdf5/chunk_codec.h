@@ -27,6 +27,7 @@
 #include <span>
 #include <vector>
 
+#include "engine/core/large_array.h"
 #include "engine/core/result.h"
 
 namespace motionmill::io::h5 {
@@ -53,5 +54,8 @@ Result<std::vector<std::uint8_t>> inflate_bytes(std::span<const std::uint8_t> in
 // values as IEEE little-endian bytes, shuffled with element size 4, deflated.
 // `values` is the whole chunk (edge chunks padded by the caller to the full chunk size).
 Result<std::vector<std::uint8_t>> encode_f32_chunk(std::span<const float> values, int level);
+// The same stream into `out` (resized to it): a reused `out` costs no allocation, and
+// neither the shuffle nor the stream is copied. Errors as deflate_bytes.
+Status encode_f32_chunk_into(std::span<const float> values, int level, LargeVector<std::uint8_t>& out);
 
 }  // namespace motionmill::io::h5

@@ -445,34 +445,33 @@ struct ChunkGrid {
 // Shuffle + deflate of every chunk done here, in parallel (tbb; the tasks touch no HDF5
 // state), then each chunk handed to H5Dwrite_chunk on this thread with filter mask 0 (all
 // filters of the dataset applied), in chunk order. Batches bound the memory held by
-// compressed chunks to ~kBatch chunks.
+// compressed chunks to ~kBatch chunks; their buffers are reused from batch to batch.
 Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const float* values, int level,
                                const Where& where) {
   const ChunkGrid grid(dims);
   constexpr size_t kBatch = 64;
-  std::vector<Result<std::vector<std::uint8_t>>> encoded;
+  std::vector<LargeVector<std::uint8_t>> encoded(std::min(kBatch, grid.num_chunks));
+  std::vector<Status> statuses(encoded.size());
   std::vector<hsize_t> offset(dims.size(), 0);
   for (size_t first = 0; first < grid.num_chunks; first += kBatch) {
     const size_t n = std::min(kBatch, grid.num_chunks - first);
-    encoded.assign(n, Result<std::vector<std::uint8_t>>(std::vector<std::uint8_t>()));
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1), [&](const tbb::blocked_range<size_t>& r) {
       std::vector<float> padded;
       for (size_t i = r.begin(); i != r.end(); ++i) {
         // No exception may leave a tbb task (it would escape write_clip): out of memory
         // becomes this chunk's Status.
         try {
-          encoded[i] = encode_f32_chunk(grid.values_of(first + i, values, padded), level);
+          statuses[i] = encode_f32_chunk_into(grid.values_of(first + i, values, padded), level, encoded[i]);
         } catch (const std::bad_alloc&) {
-          encoded[i] = Status(ErrorCode::kInternal, "out of memory while compressing");
+          statuses[i] = Status(ErrorCode::kInternal, "out of memory while compressing");
         }
       }
     });
     for (size_t i = 0; i < n; ++i) {
-      if (!encoded[i].ok())
-        return archive_error(encoded[i].status().code(), where,
-                             "cannot compress chunk " + std::to_string(first + i) + ": " +
-                                 encoded[i].status().message());
-      const std::vector<std::uint8_t>& bytes = *encoded[i];
+      if (!statuses[i].ok())
+        return archive_error(statuses[i].code(), where,
+                             "cannot compress chunk " + std::to_string(first + i) + ": " + statuses[i].message());
+      const LargeVector<std::uint8_t>& bytes = encoded[i];
       offset[0] = static_cast<hsize_t>(first + i) * grid.rows;
       if (H5Dwrite_chunk(ds, H5P_DEFAULT, 0, offset.data(), bytes.size(), bytes.data()) < 0)
         return hdf5_error(where, "cannot write chunk " + std::to_string(first + i));

@@ -295,8 +295,9 @@ void fit_foot_into_reach(const Vec3& hip, double leg, double toe_weight, Vec3& a
   const double alpha = std::atan2(axis_norm, foot.dot(to_hip));  // the foot's angle off the hip
   const bool can_turn = length > 0 && axis_norm > 1e-12 * length * to_hip.norm();
   if (can_turn) axis /= axis_norm;
+  const Vec3 side = axis.cross(foot);  // the foot turned by 90 degrees (axis is normal to it)
   auto turned = [&](double theta) {
-    return can_turn ? Vec3(toe + Eigen::AngleAxisd(theta, axis) * foot) : ankle;
+    return can_turn ? Vec3(toe + std::cos(theta) * foot + std::sin(theta) * side) : ankle;
   };
   // The shift of both joints that brings an ankle at `a` onto the sphere (zero inside it;
   // then a may even sit on the hip, where no direction exists).
@@ -313,7 +314,7 @@ void fit_foot_into_reach(const Vec3& hip, double leg, double toe_weight, Vec3& a
   };
   double theta = 0;
   if (can_turn) {
-    constexpr int kGrid = 32;
+    constexpr int kGrid = 16;
     int best = 0;
     double best_cost = cost(0);
     for (int i = 1; i <= kGrid; ++i) {
@@ -323,7 +324,7 @@ void fit_foot_into_reach(const Vec3& hip, double leg, double toe_weight, Vec3& a
     double lo = alpha * std::max(0, best - 1) / kGrid, hi = alpha * std::min(kGrid, best + 1) / kGrid;
     const double g = 0.5 * (std::sqrt(5.0) - 1.0);
     double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), c1 = cost(x1), c2 = cost(x2);
-    for (int it = 0; it < 40; ++it) {
+    for (int it = 0; it < 32; ++it) {  // the bracket shrinks to 1e-7 of alpha / 8
       if (c1 <= c2) {
         hi = x2, x2 = x1, c2 = c1, x1 = hi - g * (hi - lo), c1 = cost(x1);
       } else {

@@ -13,7 +13,8 @@
 // thread_local one), BM_LibdeflateAllocPerCall (allocate + free a compressor per chunk: the
 // cost the thread_local avoids), BM_IgzipStateless (ISA-L igzip, levels 0..3 of its own;
 // the codec's encoder for level 1 is its level 1), BM_DeflateBytes (h5::deflate_bytes, the
-// codec's path with its output copy). Bytes = uncompressed chunk bytes; counter ratio = raw / compressed.
+// codec's path with its output copy). Bytes = uncompressed chunk bytes; counter ratio =
+// raw / compressed.
 #include <benchmark/benchmark.h>
 #include <isa-l/igzip_lib.h>
 #include <libdeflate.h>
@@ -248,7 +249,7 @@ void BM_IgzipStateless(benchmark::State& state) {
   const int level = static_cast<int>(state.range(0));
   const std::uint32_t buf_sizes[] = {ISAL_DEF_LVL0_DEFAULT, ISAL_DEF_LVL1_DEFAULT, ISAL_DEF_LVL2_DEFAULT,
                                      ISAL_DEF_LVL3_DEFAULT};
-  std::vector<std::uint8_t> level_buf(buf_sizes[level] + 1);
+  std::vector<std::uint8_t> level_buf(buf_sizes[level] + 1);  // + 1: level 0 needs none, data() stays valid
   std::vector<std::uint8_t> out(in.size() + in.size() / 8 + 1024);
   size_t n = 0;
   for (auto _ : state) {

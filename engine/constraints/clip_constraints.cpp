@@ -137,6 +137,27 @@ JointIndex leg_chain_root(const Skeleton& s, JointIndex j, const std::vector<std
   return a;
 }
 
+// Short of a dead-straight leg: there no pose is strictly inside the reach, and the hard
+// solve cannot converge.
+constexpr double kStraight = 1.0 - 1e-6;
+
+// The two bones above `ankle` (thigh and shin): the hip at their top (kNoParent when the
+// ankle has no such bones) and their summed length, the leg's full reach.
+struct LegAbove {
+  JointIndex hip = kNoParent;
+  double length = 0;
+};
+LegAbove leg_above(const Skeleton& s, JointIndex ankle) {
+  LegAbove leg;
+  JointIndex a = ankle;
+  for (int bone = 0; bone < 2 && a != kNoParent && s.parent(a) != kNoParent; ++bone) {
+    leg.length += s.offset(a).norm();
+    a = s.parent(a);
+  }
+  if (a != ankle) leg.hip = a;
+  return leg;
+}
+
 // Anchors of every plant (zero for other types): means lifted to the floor level, then
 // overlapping parent/child plants (ankle + toe) made one rigid foot pose (header).
 std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const ConstraintContext& ctx,
@@ -212,8 +233,7 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
     // their hips too moved whole standing spans, e.g. 20 degrees of knee over the last 200
     // frames of meta27_walk_clap. A rigid foot whose ankle follows its toe beyond reach is
     // fitted per frame instead: fit_foot_into_reach.)
-  
-    constexpr double kReach = 0.995, kStraight = 1.0 - 1e-6;
+    constexpr double kReach = 0.995;
     struct Limb {
       size_t plant;
       JointIndex hip = kNoParent;
@@ -228,12 +248,9 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
         ankle = s.parent(j);
         limbs[l].length += s.offset(j).norm();
       }
-      JointIndex a = ankle;
-      for (int bone = 0; bone < 2 && a != kNoParent && s.parent(a) != kNoParent; ++bone) {
-        limbs[l].length += s.offset(a).norm();
-        a = s.parent(a);
-      }
-      limbs[l].hip = a == ankle ? kNoParent : a;
+      const LegAbove leg = leg_above(s, ankle);
+      limbs[l].length += leg.length;
+      limbs[l].hip = leg.hip;
     }
     // Alternating projections onto the balls |anchor + shift - hip(f)| <= radius(f): starts
     // from the desired point, so it ends at a nearby feasible one when there is one.
@@ -272,7 +289,7 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
 // ease is C1 (a hard clamp would start moving the foot with a kink in its velocity, i.e.
 // an acceleration spike at the frame it starts).
 double eased_reach(double d, double leg) {
-  constexpr double kSoftReach = 0.002, kStraight = 1.0 - 1e-6;
+  constexpr double kSoftReach = 0.002;
   const double width = kSoftReach * leg, knee = kStraight * leg - width;
   return d <= knee ? d : knee + width * (1.0 - std::exp(-(d - knee) / width));
 }
@@ -362,15 +379,9 @@ void add_foot_pair(const Skeleton& s, const std::vector<Constraint>& cs, size_t 
                    const std::vector<Vec3>& anchors, const Poses& unc, int blend,
                    const std::vector<JointIndex>& chain_root, TermList& out) {
   const long long frames = out.frames;
-  // The leg above the foot's ankle (the parent of the two): hip and reach, as plant_anchors.
+  // The leg above the foot's ankle (the parent of the two).
   const JointIndex ankle = s.parent(cs[a].joints[0]) == cs[b].joints[0] ? cs[b].joints[0] : cs[a].joints[0];
-  JointIndex hip = ankle;
-  double leg_length = 0;
-  for (int bone = 0; bone < 2 && hip != kNoParent && s.parent(hip) != kNoParent; ++bone) {
-    leg_length += s.offset(hip).norm();
-    hip = s.parent(hip);
-  }
-  if (hip == ankle) hip = kNoParent;
+  const LegAbove leg = leg_above(s, ankle);
   const long long lo = std::max<long long>(0, std::min(cs[a].first, cs[b].first) - blend);
   const long long hi = std::min<long long>(frames - 1, std::max(cs[a].last, cs[b].last) + blend);
   for (long long f = lo; f <= hi; ++f) {
@@ -390,18 +401,18 @@ void add_foot_pair(const Skeleton& s, const std::vector<Constraint>& cs, size_t 
     Vec3 follow_target =
         dir.norm() > 1e-12 * std::max(1.0, length) ? Vec3(lead_target + length * dir.normalized()) : Vec3(lead_target + bone_u);
     Vec3 lead_fitted = lead_target;
-    if (hip != kNoParent) {
+    if (leg.hip != kNoParent) {
       // The foot in reach of its hip. On the leader's span the toe's move weighs 100x the
       // ankle's (a planted toe should not slide); on the ramps the contact is not held yet
       // and the weight eases in with the ramp (s^8: 43 at s = 0.9, 0.4 at 0.5), so the foot
       // is mostly shifted there: weighing the toe fully on the ramps turned the foot of a
       // toe-first landing far ahead of the contact (jumping_fair1's jitter_ratio 5.6 -> 10).
       const double toe_weight = 100.0 * std::pow(s_lead, 8);
-      const Vec3& h = unc.position(f, hip);
+      const Vec3& h = unc.position(f, leg.hip);
       if (jl == ankle)
-        fit_foot_into_reach(h, leg_length, toe_weight, lead_fitted, follow_target);
+        fit_foot_into_reach(h, leg.length, toe_weight, lead_fitted, follow_target);
       else
-        fit_foot_into_reach(h, leg_length, toe_weight, follow_target, lead_fitted);
+        fit_foot_into_reach(h, leg.length, toe_weight, follow_target, lead_fitted);
     }
     // Constraint order within the frame, as for every other constraint.
     for (size_t which : {std::min(a, b), std::max(a, b)}) {
@@ -476,7 +487,8 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
     const JointIndex j0 = c.joints[0];
     const Vec3 plant_point = out.anchors_[ci];
     if (c.type == ConstraintType::kPlant && partner[ci] < constraints.size()) {
-      if (partner[ci] > ci) add_foot_pair(target, constraints, ci, partner[ci], out.anchors_, unc, blend, chain_root, list);
+      if (partner[ci] > ci)
+        add_foot_pair(target, constraints, ci, partner[ci], out.anchors_, unc, blend, chain_root, list);
       continue;
     }
     const long long lo = std::max<long long>(0, c.first - blend);

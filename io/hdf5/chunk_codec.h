@@ -7,8 +7,8 @@
 //
 // Why do it ourselves: the serial HDF5 build runs its filters on the calling thread, one
 // chunk after the other, so a compressed write does not scale with threads.
-// Deflate is ISA-L's igzip at level 1 (the fast setting: 3.3x libdeflate's level 1 on
-// these chunks, for a 2% larger stream) and libdeflate (libdeflate_zlib_compress, several
+// Deflate is ISA-L's igzip at level 1 (the fast setting: 3.9x libdeflate's level 1 on
+// these chunks, for a 2.6% larger archive) and libdeflate (libdeflate_zlib_compress, several
 // times faster than zlib's compress2 at the same level) at levels 2..9. Both write a
 // standard zlib stream (RFC 1950), which HDF5's deflate filter (zlib inflate) and h5py
 // decode. The bytes differ from what HDF5's own filter (zlib compress2) would store for the
@@ -17,7 +17,9 @@
 // no global state, no timing inside it), and each chunk is encoded on its own, so the
 // stored bytes do not depend on the thread count or the order of work. They may differ
 // between library versions (as zlib's could between zlib versions), and igzip's between
-// CPU families (it picks its SIMD kernels at run time).
+// CPU families (it picks its SIMD kernels at run time). One exception is open: in rare
+// 2-thread job runs igzip stored a chunk as another valid stream of the same bytes
+// (README, "What it does", item 4); no standalone test of igzip reproduces it.
 // Thread-safety: call from any thread. Each thread keeps its own libdeflate compressor
 // per level, igzip level buffer, decompressor and scratch buffer (thread_local, made on
 // first use, freed at thread exit); nothing is shared between threads.

@@ -71,17 +71,14 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
     // A file long enough for a parallel parse is hashed by a task beside it (the hash
     // cannot be parallel: a fifth of a 200k-frame clip's read stage at 2 threads). At one
     // thread the two run one after the other; the values are the same either way.
-    Result<BvhData> bvh = [&]() -> Result<BvhData> {
-      if (static_cast<long long>(bytes.size()) < BvhReadOptions{}.parallel_min_bytes) {
-        clip.source_sha256 = sha256_hex(bytes);
-        return parse_bvh(bytes, task.source);
-      }
-      tbb::task_group hashing;
-      hashing.run([&] { clip.source_sha256 = sha256_hex(bytes); });
-      Result<BvhData> parsed = parse_bvh(bytes, task.source);
-      hashing.wait();
-      return parsed;
-    }();
+    tbb::task_group hashing;
+    const auto hash = [&] { clip.source_sha256 = sha256_hex(bytes); };
+    if (static_cast<long long>(bytes.size()) >= BvhReadOptions{}.parallel_min_bytes)
+      hashing.run(hash);
+    else
+      hash();
+    Result<BvhData> bvh = parse_bvh(bytes, task.source);
+    hashing.wait();
     if (!bvh.ok()) return std::move(bvh).take_status();
     clip.skeleton = std::move(bvh->skeleton);
     clip.motion = std::move(bvh->motion);

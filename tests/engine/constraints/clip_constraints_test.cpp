@@ -44,6 +44,16 @@ struct Fixture {
   }
 };
 
+// A plant of `joint` over frames [first, last].
+Constraint plant_span(JointIndex joint, long long first, long long last) {
+  Constraint c;
+  c.type = ConstraintType::kPlant;
+  c.joints = {joint};
+  c.first = first;
+  c.last = last;
+  return c;
+}
+
 TEST(SpanRamp, EasesInAndOutSmoothly) {
   EXPECT_EQ(span_ramp(10, 10, 20, 4), 1.0);
   EXPECT_EQ(span_ramp(20, 10, 20, 4), 1.0);
@@ -140,14 +150,7 @@ TEST(ClipConstraints, AnkleAndToePlantsHoldOneRigidFoot) {
     fx.m.rotation(f, 2) = so3_exp(Vec3(-0.015 * t, 0.02 * t, 0));
   }
   fx.poses = compute_poses(fx.s, fx.m);
-  Constraint ankle, toe;
-  ankle.type = toe.type = ConstraintType::kPlant;
-  ankle.joints = {2};
-  ankle.first = 8;
-  ankle.last = 22;
-  toe.joints = {3};
-  toe.first = 14;
-  toe.last = 30;
+  const Constraint ankle = plant_span(2, 8, 22), toe = plant_span(3, 14, 30);
   Result<ClipConstraints> cc = ClipConstraints::build({toe, ankle}, fx.ctx);
   ASSERT_TRUE(cc.ok()) << cc.status().to_string();
   const double bone = fx.s.offset(3).norm();
@@ -193,14 +196,7 @@ TEST(ClipConstraints, AFootBeyondTheLegsReachIsTurnedIntoReachAboutItsToe) {
   for (long long f = 0; f < 40; ++f)  // a long stride: the hips move 0.04 per frame
     fx.m.root_translations[static_cast<size_t>(f)] = Vec3(0.04 * static_cast<double>(f), 1.0, 0);
   fx.poses = compute_poses(fx.s, fx.m);
-  Constraint ankle, toe;
-  ankle.type = toe.type = ConstraintType::kPlant;
-  ankle.joints = {2};
-  ankle.first = 5;
-  ankle.last = 12;
-  toe.joints = {3};
-  toe.first = 5;
-  toe.last = 36;
+  const Constraint ankle = plant_span(2, 5, 12), toe = plant_span(3, 5, 36);
   Result<ClipConstraints> cc = ClipConstraints::build({ankle, toe}, fx.ctx);
   ASSERT_TRUE(cc.ok()) << cc.status().to_string();
   const double leg = fx.s.offset(1).norm() + fx.s.offset(2).norm(), bone = fx.s.offset(3).norm();

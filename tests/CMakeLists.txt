@@ -2,8 +2,15 @@
 # engine_kinematics_tests), picked up by glob so adding a test needs no edit here.
 include(GoogleTest)
 
+# The test code itself compiles at -O1 in Release: the engine and io libraries it checks
+# keep -O3, and the 48 test files then build in about 60% of the time (CI's budget).
+# Results are the same bits: no FMA contraction (motionmill_arch), no fast-math.
+add_library(motionmill_test_options INTERFACE)
+target_compile_options(motionmill_test_options INTERFACE $<$<CONFIG:Release>:-O1>)
+
 add_library(motionmill_test_common STATIC common/test_util.cpp)
-target_link_libraries(motionmill_test_common PUBLIC motionmill::io GTest::gtest PRIVATE motionmill_warnings)
+target_link_libraries(motionmill_test_common PUBLIC motionmill::io GTest::gtest motionmill_test_options
+                      PRIVATE motionmill_warnings)
 target_compile_definitions(motionmill_test_common PUBLIC
   MOTIONMILL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   MOTIONMILL_SOURCE_DIR="${MOTIONMILL_SOURCE_ROOT}"

@@ -11,12 +11,10 @@
 // is measured in the same run: BM_ZlibCompress2 (what HDF5's deflate filter and our codec
 // before libdeflate called), BM_LibdeflateReused (one compressor, as the codec's
 // thread_local one), BM_LibdeflateAllocPerCall (allocate + free a compressor per chunk: the
-// cost the thread_local avoids), BM_IgzipStateless (ISA-L igzip, levels 0..3 of its own;
-// the codec's encoder for level 1 is its level 1), BM_DeflateBytes (h5::deflate_bytes, the
-// codec's path with its output copy). Bytes = uncompressed chunk bytes; counter ratio =
+// cost the thread_local avoids), BM_DeflateBytes (h5::deflate_bytes, the codec's path with
+// its output copy). Bytes = uncompressed chunk bytes; counter ratio =
 // raw / compressed.
 #include <benchmark/benchmark.h>
-#include <isa-l/igzip_lib.h>
 #include <libdeflate.h>
 #include <tbb/global_control.h>
 #include <zlib.h>
@@ -241,36 +239,6 @@ void BM_LibdeflateAllocPerCall(benchmark::State& state) {
   finish_codec(state, in.size(), n);
 }
 
-// igzip's own levels 0..3 with its default level buffer, one stateless call per chunk.
-void BM_IgzipStateless(benchmark::State& state) {
-  const Payload& p = payload();
-  if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
-  const std::vector<std::uint8_t>& in = shuffled_chunk();
-  const int level = static_cast<int>(state.range(0));
-  const std::uint32_t buf_sizes[] = {ISAL_DEF_LVL0_DEFAULT, ISAL_DEF_LVL1_DEFAULT, ISAL_DEF_LVL2_DEFAULT,
-                                     ISAL_DEF_LVL3_DEFAULT};
-  std::vector<std::uint8_t> level_buf(buf_sizes[level] + 1);  // + 1: level 0 needs none, data() stays valid
-  std::vector<std::uint8_t> out(in.size() + in.size() / 8 + 1024);
-  size_t n = 0;
-  for (auto _ : state) {
-    isal_zstream z;
-    isal_deflate_stateless_init(&z);
-    z.level = static_cast<std::uint32_t>(level);
-    z.level_buf = level_buf.data();
-    z.level_buf_size = buf_sizes[level];
-    z.gzip_flag = IGZIP_ZLIB;
-    z.end_of_stream = 1;
-    z.next_in = const_cast<std::uint8_t*>(in.data());
-    z.avail_in = static_cast<std::uint32_t>(in.size());
-    z.next_out = out.data();
-    z.avail_out = static_cast<std::uint32_t>(out.size());
-    if (isal_deflate_stateless(&z) != COMP_OK) return state.SkipWithError("isal_deflate_stateless failed");
-    n = z.total_out;
-    benchmark::DoNotOptimize(out.data());
-  }
-  finish_codec(state, in.size(), n);
-}
-
 void BM_DeflateBytes(benchmark::State& state) {
   const Payload& p = payload();
   if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
@@ -289,7 +257,6 @@ void BM_DeflateBytes(benchmark::State& state) {
 BENCHMARK(BM_ZlibCompress2)->ArgName("level")->Arg(1)->Arg(4)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_LibdeflateReused)->ArgName("level")->Arg(1)->Arg(4)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_LibdeflateAllocPerCall)->ArgName("level")->Arg(1)->Unit(benchmark::kMicrosecond)->UseRealTime();
-BENCHMARK(BM_IgzipStateless)->ArgName("level")->DenseRange(0, 3)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_DeflateBytes)->ArgName("level")->Arg(1)->Arg(4)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 }  // namespace

@@ -13,14 +13,10 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${MOTIONMILL_SOUR
 # PUBLIC: bench_hdf5 compares it with zlib directly. Debian ships no CMake config for it.
 find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
 find_library(LIBDEFLATE_LIBRARY NAMES deflate REQUIRED)
-# ISA-L's igzip (Debian libisal-dev) deflates them at level 1, the fast setting (3.3x libdeflate).
-find_path(ISAL_INCLUDE_DIR isa-l/igzip_lib.h REQUIRED)
-find_library(ISAL_LIBRARY NAMES isal REQUIRED)
 add_library(motionmill_io STATIC ${io_sources} ${CMAKE_CURRENT_BINARY_DIR}/default_job.cpp)
 add_library(motionmill::io ALIAS motionmill_io)
-target_include_directories(motionmill_io PUBLIC ${MOTIONMILL_SOURCE_ROOT} ${HDF5_INCLUDE_DIRS} ${LIBDEFLATE_INCLUDE_DIR}
-                           ${ISAL_INCLUDE_DIR})
-target_link_libraries(motionmill_io PUBLIC motionmill::engine ${HDF5_C_LIBRARIES} ${LIBDEFLATE_LIBRARY} ${ISAL_LIBRARY} tomlplusplus::tomlplusplus
+target_include_directories(motionmill_io PUBLIC ${MOTIONMILL_SOURCE_ROOT} ${HDF5_INCLUDE_DIRS} ${LIBDEFLATE_INCLUDE_DIR})
+target_link_libraries(motionmill_io PUBLIC motionmill::engine ${HDF5_C_LIBRARIES} ${LIBDEFLATE_LIBRARY} tomlplusplus::tomlplusplus
                       PRIVATE motionmill_warnings)
 target_compile_definitions(motionmill_io PUBLIC ${HDF5_DEFINITIONS} PRIVATE MOTIONMILL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(motionmill_io PRIVATE OpenSSL::Crypto)

@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   cmake ninja-build g++ clang libclang-rt-14-dev
   libeigen3-dev libtbb-dev libhdf5-dev hdf5-tools libcli11-dev libtomlplusplus-dev libssl-dev
-  googletest libgtest-dev libbenchmark-dev libdeflate-dev libisal-dev
+  googletest libgtest-dev libbenchmark-dev libdeflate-dev
   openmpi-bin python3 python3-numpy python3-scipy python3-h5py
 )
 

@@ -1,6 +1,5 @@
 #include "io/hdf5/chunk_codec.h"
 
-#include <isa-l/igzip_lib.h>
 #include <libdeflate.h>
 
 #include <algorithm>
@@ -55,34 +54,6 @@ LargeVector<std::uint8_t>& thread_scratch() {
   return scratch;
 }
 
-// Level 1 is igzip's level 1 (ISA-L): on a shuffled rotation chunk it is 3.9x libdeflate's
-// level 1 for a 2.7% larger stream (bench_hdf5 BM_IgzipStateless/1 against
-// BM_LibdeflateReused/1). Its hash tables live in a per-thread buffer of a fixed size,
-// which igzip resets per call. Returns the stream's size in `out`, or 0 if it did not fit
-// (it cannot with a buffer of zlib_bound bytes: igzip falls back to stored blocks).
-std::size_t igzip_level1(std::span<const std::uint8_t> in, std::span<std::uint8_t> out) {
-  thread_local std::vector<std::uint8_t> level_buf(ISAL_DEF_LVL1_DEFAULT);
-  isal_zstream z;
-  isal_deflate_stateless_init(&z);
-  z.level = 1;
-  z.level_buf = level_buf.data();
-  z.level_buf_size = static_cast<std::uint32_t>(level_buf.size());
-  z.gzip_flag = IGZIP_ZLIB;
-  z.end_of_stream = 1;
-  z.flush = NO_FLUSH;
-  z.next_in = const_cast<std::uint8_t*>(in.data());  // igzip's API is not const; it only reads
-  z.avail_in = static_cast<std::uint32_t>(in.size());
-  z.next_out = out.data();
-  z.avail_out = static_cast<std::uint32_t>(std::min<std::size_t>(out.size(), kMaxChunkBytes));
-  return isal_deflate_stateless(&z) == COMP_OK ? z.total_out : 0;
-}
-
-// Room for any zlib stream of n bytes from either encoder: libdeflate's own bound, or
-// stored blocks (5 header bytes per 65535) plus the 2-byte header, the 4-byte Adler-32 and
-// 64 bytes of slack, whichever is larger.
-std::size_t zlib_bound(libdeflate_compressor* c, std::size_t n) {
-  return std::max(libdeflate_zlib_compress_bound(c, n), n + 5 * (n / 65535 + 1) + 6 + 64);
-}
 
 }  // namespace
 
@@ -124,20 +95,17 @@ Status deflate_into(std::span<const std::uint8_t> in, int level, LargeVector<std
   if (in.size() > kMaxChunkBytes)
     return codec_error(ErrorCode::kInvalidArgument, "chunk of " + std::to_string(in.size()) +
                                                         " bytes is larger than an HDF5 chunk can be (4 GiB)");
-  const bool igzip = level == 1;
-  libdeflate_compressor* c = igzip ? nullptr : thread_compressor(level);
-  if (!igzip && c == nullptr)
+  libdeflate_compressor* c = thread_compressor(level);
+  if (c == nullptr)
     return codec_error(ErrorCode::kInternal, "cannot allocate a libdeflate compressor (level " +
                                                  std::to_string(level) + ", out of memory)");
   // Straight into `out`, sized to the worst case (LargeVector does not zero-fill it; a
   // reused buffer does not reallocate), then cut to the stream.
-  const std::size_t bound = zlib_bound(c, in.size());
+  const std::size_t bound = libdeflate_zlib_compress_bound(c, in.size());
   out.resize(bound);
-  const std::size_t n = igzip ? igzip_level1(in, std::span(out.data(), bound))
-                              : libdeflate_zlib_compress(c, in.data(), in.size(), out.data(), bound);
-  if (n == 0)  // cannot happen with a buffer of zlib_bound bytes
-    return codec_error(ErrorCode::kInternal, std::string(igzip ? "igzip" : "libdeflate") +
-                                                 " did not fit a zlib stream into the bound of " +
+  const std::size_t n = libdeflate_zlib_compress(c, in.data(), in.size(), out.data(), bound);
+  if (n == 0)  // cannot happen with a buffer of compress_bound bytes
+    return codec_error(ErrorCode::kInternal, "libdeflate_zlib_compress did not fit its own bound of " +
                                                  std::to_string(bound) + " bytes");
   out.resize(n);
   return {};

@@ -1,7 +1,6 @@
-// Parallel chunk compression (issue 7): our shuffle + deflate (igzip at level 1, libdeflate
-// above) must give chunks that HDF5's standard filters (zlib inflate) undo to the same
-// values, the datasets must declare those filters, and the stored bytes must not depend on
-// the thread count.
+// Parallel chunk compression (issue 7): our shuffle + deflate (libdeflate) must give chunks
+// that HDF5's standard filters (zlib inflate) undo to the same values, the datasets must
+// declare those filters, and the stored bytes must not depend on the thread count.
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -251,10 +250,10 @@ TEST(ChunkCodec, OurStreamInflatesWithZlibUncompressAtEveryLevel) {
   EXPECT_TRUE(back->empty());
 }
 
-// Random bytes do not compress: both encoders must fall back to (nearly) stored data, still a
-// stream zlib inflates. igzip promises the stored-block bound (5 bytes per 65535 plus the
-// zlib header and Adler-32); libdeflate splits blocks its own way, a few bytes more.
-TEST(ChunkCodec, IncompressibleBytesStayWithinTheStoredBlockBoundAtEveryEncoder) {
+// Random bytes do not compress: every level must fall back to (nearly) stored data, still a
+// stream zlib inflates: within the stored-block bound (5 bytes per 65535 plus the zlib
+// header and Adler-32) and the few bytes more that libdeflate's own block split costs.
+TEST(ChunkCodec, IncompressibleBytesStayWithinTheStoredBlockBoundAtEveryLevel) {
   std::mt19937_64 rng(23);
   std::vector<std::uint8_t> raw((1u << 20) + 7);
   for (std::uint8_t& b : raw) b = static_cast<std::uint8_t>(rng() >> 56);
@@ -262,7 +261,7 @@ TEST(ChunkCodec, IncompressibleBytesStayWithinTheStoredBlockBoundAtEveryEncoder)
     Result<std::vector<std::uint8_t>> z = h5::deflate_bytes(raw, level);
     ASSERT_TRUE(z.ok()) << z.status().to_string();
     const size_t stored_bound = raw.size() + 5 * (raw.size() / 65535 + 1) + 6;
-    EXPECT_LE(z->size(), level == 1 ? stored_bound : stored_bound + raw.size() / 1000) << level;
+    EXPECT_LE(z->size(), stored_bound + raw.size() / 1000) << level;
     std::vector<std::uint8_t> back(raw.size());
     uLongf size = static_cast<uLongf>(back.size());
     ASSERT_EQ(uncompress(back.data(), &size, z->data(), static_cast<uLong>(z->size())), Z_OK) << level;
@@ -400,7 +399,7 @@ TEST(ChunkCodec, StoredChunksDoNotDependOnTheThreadCount) {
   const Skeleton skeleton = make_archive_skeleton();
   constexpr long long kFrames = 5000;
   const ClipRecord clip = make_full_clip("walk", skeleton, 5, kFrames);
-  // Level 1 is igzip's encoder, level 4 libdeflate's.
+  // Level 1 (the fast setting) and a middle level.
   for (const int level : {1, 4}) {
     SCOPED_TRACE("level " + std::to_string(level));
     const std::string one = dir.path("one" + std::to_string(level) + ".h5");

@@ -1,6 +1,9 @@
 #include "io/hdf5/archive_writer.h"
 
+#include <charconv>
 #include <chrono>
+#include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <limits>
@@ -33,13 +36,27 @@ Status clip_error(ErrorCode code, const h5::Where& where, std::string message) {
   return h5::archive_error(code, where, std::move(message));
 }
 
-std::string utc_now_iso8601() {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+// The archive's `created` time: now, or SOURCE_DATE_EPOCH (whole seconds since 1970, the
+// reproducible-builds convention) when that is set, so that a rerun of a job can give a
+// byte-identical archive. A malformed value is an error, as that convention asks.
+Result<std::string> created_utc_iso8601() {
+  std::time_t when = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  if (const char* epoch = std::getenv("SOURCE_DATE_EPOCH"); epoch != nullptr) {
+    long long seconds = -1;
+    const char* end = epoch + std::strlen(epoch);
+    const auto [ptr, ec] = std::from_chars(epoch, end, seconds);
+    constexpr long long kYear9999End = 253402300799;  // what "%Y-..." can print in 4 digits
+    if (ec != std::errc() || ptr != end || ptr == epoch || seconds < 0 || seconds > kYear9999End)
+      return Status(ErrorCode::kInvalidArgument, std::string("SOURCE_DATE_EPOCH is '") + epoch +
+                                                     "', expected whole seconds since 1970 (0.." +
+                                                     std::to_string(kYear9999End) + ")");
+    when = static_cast<std::time_t>(seconds);
+  }
   std::tm tm{};
-  gmtime_r(&now, &tm);
+  gmtime_r(&when, &tm);
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
+  return std::string(buf);
 }
 
 bool file_exists(const std::string& path) {
@@ -186,6 +203,7 @@ Result<ArchiveWriter> ArchiveWriter::create(const std::string& path, const Archi
 
   // With resume the new file is assembled under a scratch name and only then moved onto
   // path.partial, so a leftover partial stays intact until its clips are safely copied.
+  MOTIONMILL_ASSIGN_OR_RETURN(const std::string created, created_utc_iso8601());
   const std::string target = options.resume ? path + ".partial.tmp" : partial;
   std::error_code ec;
   if (options.resume) fs::remove(target, ec);  // our own scratch file from an earlier crash
@@ -193,7 +211,9 @@ Result<ArchiveWriter> ArchiveWriter::create(const std::string& path, const Archi
     fs::remove(partial, ec);  // overwrite: a leftover partial is discarded
     if (ec) return io_error(partial, "cannot remove leftover partial archive: " + ec.message());
   }
-  writer.file_ = H5Handle(H5Fcreate(target.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()), H5Kind::kFile);
+  H5Handle fcpl = h5::untimed_create_plist(H5P_FILE_CREATE);
+  if (!fcpl) return h5::hdf5_error({target, "/"}, "cannot make a file creation property list");
+  writer.file_ = H5Handle(H5Fcreate(target.c_str(), H5F_ACC_EXCL, fcpl.get(), fapl.get()), H5Kind::kFile);
   if (!writer.file_) return h5::hdf5_error({target, "/"}, "cannot create archive");
   const hid_t file = writer.file_.get();
   const h5::Where troot{target, "/"};
@@ -203,7 +223,7 @@ Result<ArchiveWriter> ArchiveWriter::create(const std::string& path, const Archi
       options.generator == "motionmill" ? options.generator + " " + MOTIONMILL_VERSION : options.generator;
   MOTIONMILL_RETURN_IF_ERROR(h5::write_attr_string(file, "generator", generator, troot));
   MOTIONMILL_RETURN_IF_ERROR(h5::write_attr_string(file, "job_config", options.job_config, troot));
-  MOTIONMILL_RETURN_IF_ERROR(h5::write_attr_string(file, "created", utc_now_iso8601(), troot));
+  MOTIONMILL_RETURN_IF_ERROR(h5::write_attr_string(file, "created", created, troot));
   for (const char* group : {"skeletons", "clips", "failures"}) {
     MOTIONMILL_ASSIGN_OR_RETURN(H5Handle g, h5::create_group(file, group, troot.child(group)));
   }

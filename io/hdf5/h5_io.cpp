@@ -159,7 +159,9 @@ Status write_simple(hid_t loc, const std::string& name, hid_t file_type, hid_t m
   const hsize_t dims[1] = {values.size()};
   H5Handle space = simple_space(dims);
   if (!space) return hdf5_error(where, "cannot make a dataspace");
-  H5Handle ds(H5Dcreate2(loc, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+  H5Handle dcpl = untimed_create_plist(H5P_DATASET_CREATE);
+  if (!dcpl) return hdf5_error(where, "cannot make a dataset property list");
+  H5Handle ds(H5Dcreate2(loc, name.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
               H5Kind::kDataset);
   if (!ds) return hdf5_error(where, "cannot create dataset");
   if (!values.empty() && H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
@@ -197,6 +199,12 @@ std::string shape_string(std::span<const hsize_t> dims) {
   return s + "]";
 }
 
+H5Handle untimed_create_plist(hid_t cls) {
+  H5Handle plist(H5Pcreate(cls), H5Kind::kPlist);
+  if (!plist || H5Pset_obj_track_times(plist.get(), false) < 0) return H5Handle();
+  return plist;
+}
+
 Status check_component_name(const std::string& name, const Where& where, const char* what) {
   if (name.empty() || name == "." || name.find('/') != std::string::npos || name.find('\0') != std::string::npos)
     return archive_error(ErrorCode::kInvalidArgument, where,
@@ -232,7 +240,7 @@ Result<H5Handle> create_group(hid_t loc, const std::string& name, const Where& w
   // Attributes stay in the object header (compact) up to kMaxCompactAttributes instead of
   // moving to dense storage after 8: HDF5 1.10.8 crashes in H5Ocopy when it copies
   // variable-length string attributes out of dense storage, and resume copies clip groups.
-  H5Handle gcpl(H5Pcreate(H5P_GROUP_CREATE), H5Kind::kPlist);
+  H5Handle gcpl = untimed_create_plist(H5P_GROUP_CREATE);
   if (!gcpl || H5Pset_attr_phase_change(gcpl.get(), kMaxCompactAttributes, kMaxCompactAttributes - 1) < 0)
     return hdf5_error(where, "cannot make a group property list");
   H5Handle g(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Kind::kGroup);
@@ -501,7 +509,7 @@ Status write_f32(hid_t loc, const std::string& name, std::span<const hsize_t> di
                  int compression, const Where& where) {
   H5Handle space = simple_space(dims);
   if (!space) return hdf5_error(where, "cannot make a dataspace of shape " + shape_string(dims));
-  H5Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Kind::kPlist);
+  H5Handle dcpl = untimed_create_plist(H5P_DATASET_CREATE);
   if (!dcpl) return hdf5_error(where, "cannot make a dataset property list");
   hsize_t count = 1;
   for (const hsize_t d : dims) count *= d;

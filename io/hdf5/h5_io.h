@@ -52,6 +52,12 @@ Status archive_error(ErrorCode code, const Where& where, std::string message);
 // "[240,53,4]".
 std::string shape_string(std::span<const hsize_t> dims);
 
+// A creation property list of class `cls` (H5P_FILE_CREATE, H5P_GROUP_CREATE,
+// H5P_DATASET_CREATE) that does not stamp the object header with access / modify / change
+// times: the archive's only time is its `created` attribute, so that a rerun can give the
+// same bytes. Invalid handle on failure.
+H5Handle untimed_create_plist(hid_t cls);
+
 // A valid link name for one path component: non-empty, no '/', not "." (HDF5 rejects them).
 Status check_component_name(const std::string& name, const Where& where, const char* what);
 

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
+#include <thread>
 
 #include "io/hdf5/archive_reader.h"
 #include "tests/tools/cli/archive_compare.h"
@@ -182,6 +184,58 @@ TEST(CliJob, ThreadCountDoesNotChangeAnyDataset) {
   EXPECT_FALSE(clap->constraints.empty()) << "contacts should be detected";
   EXPECT_TRUE(archives_equal(archives[0], archives[1]));
   EXPECT_TRUE(archives_equal(archives[0], archives[2]));
+}
+
+// With SOURCE_DATE_EPOCH set, a rerun of the same job gives the same bytes, at another
+// thread count and with compressed chunks: `created` is that time and HDF5 stamps no
+// object with the clock.
+TEST(CliJob, WithSourceDateEpochARerunGivesTheSameBytes) {
+  TempDir dir;
+  const std::vector<std::string> files = {data_path("bvh/meta27_walk_clap.bvh"),
+                                          data_path("bvh/cmu_12_01_walk_cgspeed.bvh")};
+  const std::string job = dir / "job.toml";
+  const std::string archive = dir / "out/a.h5";
+  std::string text = job_toml(files, archive, "[target.scale]\ndefault = 1.1\n[contacts]\nfeet = true\n");
+  text += "compression = 1\n";  // job_toml ends inside [output]
+  write_text(job, text);
+  CliOptions opts;
+  opts.env["SOURCE_DATE_EPOCH"] = "1700000000";
+  std::vector<std::string> bytes;
+  for (const char* threads : {"1", "2"}) {
+    const std::vector<std::string> args = {"run", job, "--threads", threads, "--overwrite"};
+    const CliResult run = run_cli(args, opts);
+    ASSERT_EQ(run.exit_code, 0) << describe(args, run);
+    bytes.push_back(read_text(archive));
+    // HDF5 object times have whole seconds: the second run must start in another second.
+    std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  }
+  ASSERT_GT(bytes[0].size(), 100000u);
+  EXPECT_TRUE(bytes[0] == bytes[1]) << "the two archives differ";
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(archive);
+  ASSERT_TRUE(reader.ok()) << reader.status().to_string();
+  Result<std::string> created = reader->root_attribute("created");
+  ASSERT_TRUE(created.ok()) << created.status().to_string();
+  EXPECT_EQ(*created, "2023-11-14T22:13:20Z");
+}
+
+// A malformed SOURCE_DATE_EPOCH stops the run before it writes anything, and says why.
+TEST(CliJob, AMalformedSourceDateEpochIsAnError) {
+  TempDir dir;
+  const std::string job = dir / "job.toml";
+  write_text(job, job_toml({data_path("bvh/cmu_12_01_walk_cgspeed.bvh")}, dir / "out/a.h5",
+                           "[target.scale]\ndefault = 1.1\n"));
+  for (const char* value : {"yesterday", "-5", "17e8", ""}) {
+    SCOPED_TRACE(std::string("SOURCE_DATE_EPOCH='") + value + "'");
+    CliOptions opts;
+    opts.env["SOURCE_DATE_EPOCH"] = value;
+    const std::vector<std::string> args = {"run", job};
+    const CliResult run = run_cli(args, opts);
+    EXPECT_NE(run.exit_code, 0) << describe(args, run);
+    EXPECT_NE(run.err.find("SOURCE_DATE_EPOCH is '" + std::string(value) + "', expected whole seconds"),
+              std::string::npos)
+        << run.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out/a.h5"));
+  }
 }
 
 // Relative paths in a job resolve against the config file, not the working directory;

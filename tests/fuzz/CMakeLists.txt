@@ -5,13 +5,21 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "MOTIONMILL_BUILD_FUZZ needs clang (libFuzzer); CMAKE_CXX_COMPILER is ${CMAKE_CXX_COMPILER_ID}")
 endif()
 set(motionmill_fuzz_flags -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g -O1)
-# The engine and io libraries are instrumented too (coverage + sanitizers inside the parser).
-target_compile_options(motionmill_engine PRIVATE -fsanitize=fuzzer-no-link,address,undefined -g)
-target_compile_options(motionmill_io PRIVATE -fsanitize=fuzzer-no-link,address,undefined -g)
-# Whatever links the instrumented libraries needs the sanitizer runtimes.
-target_link_options(motionmill_engine INTERFACE -fsanitize=address,undefined)
+# Only what the BVH reader and writer use is compiled, instrumented (coverage + sanitizers
+# inside the parser): the engine modules below and io/bvh, io/common. The whole engine and
+# io libraries would triple this build's time in CI.
+set(fuzz_sources "")
+foreach(dir engine/core engine/math engine/skeleton engine/motion engine/kinematics io/bvh io/common)
+  file(GLOB dir_sources CONFIGURE_DEPENDS ${MOTIONMILL_SOURCE_ROOT}/${dir}/*.cpp
+       ${MOTIONMILL_SOURCE_ROOT}/${dir}/detail/*.cpp)
+  list(APPEND fuzz_sources ${dir_sources})
+endforeach()
+add_library(motionmill_bvh_fuzzlib STATIC ${fuzz_sources})
+target_include_directories(motionmill_bvh_fuzzlib PUBLIC ${MOTIONMILL_SOURCE_ROOT})
+target_link_libraries(motionmill_bvh_fuzzlib PUBLIC Eigen3::Eigen TBB::tbb motionmill_arch PRIVATE motionmill_warnings)
+target_compile_options(motionmill_bvh_fuzzlib PRIVATE -fsanitize=fuzzer-no-link,address,undefined -g)
 
 add_executable(bvh_fuzz bvh_fuzz.cpp)
 target_compile_options(bvh_fuzz PRIVATE ${motionmill_fuzz_flags})
 target_link_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_libraries(bvh_fuzz PRIVATE motionmill::io motionmill_warnings)
+target_link_libraries(bvh_fuzz PRIVATE motionmill_bvh_fuzzlib motionmill_warnings)

@@ -201,9 +201,10 @@ Result<ArchiveWriter> ArchiveWriter::create(const std::string& path, const Archi
   H5Handle fapl = file_access_plist();
   if (!fapl) return h5::hdf5_error(root, "cannot make a file access property list");
 
+  // Before anything on disk changes: a malformed SOURCE_DATE_EPOCH stops here.
+  MOTIONMILL_ASSIGN_OR_RETURN(const std::string created, created_utc_iso8601());
   // With resume the new file is assembled under a scratch name and only then moved onto
   // path.partial, so a leftover partial stays intact until its clips are safely copied.
-  MOTIONMILL_ASSIGN_OR_RETURN(const std::string created, created_utc_iso8601());
   const std::string target = options.resume ? path + ".partial.tmp" : partial;
   std::error_code ec;
   if (options.resume) fs::remove(target, ec);  // our own scratch file from an earlier crash

@@ -2,7 +2,6 @@
 
 #include <libdeflate.h>
 
-#include <algorithm>
 #include <array>
 #include <bit>
 #include <cstddef>
@@ -53,7 +52,6 @@ LargeVector<std::uint8_t>& thread_scratch() {
   thread_local LargeVector<std::uint8_t> scratch;
   return scratch;
 }
-
 
 }  // namespace
 

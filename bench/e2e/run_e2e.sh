@@ -26,6 +26,9 @@
 #   (e) (b) on one clip of N / 5 frames (frame sharding inside a clip)
 # frames/s of (b)-(e) is the report's totals.frames_per_second, peak RSS its
 # totals.peak_rss_bytes (the whole process).
+# Determinism at scale: the runs have SOURCE_DATE_EPOCH set, so each of (b)-(e) must write
+# the same archive bytes in every round and at every thread count; the script compares
+# their SHA-256 and exits 1 after the tables if any differ.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -147,7 +150,8 @@ json_get() {
 # kv LINE KEY: value of KEY=VALUE in a line.
 kv() { tr ' ' '\n' <<< "$1" | sed -n "s/^$2=//p"; }
 
-declare -A fps rss
+declare -A fps rss digests
+export SOURCE_DATE_EPOCH=1700000000
 # keep_best KEY FPS RSS: keeps the round with the most frames/s, and the largest peak RSS.
 keep_best() {
   if [[ -z "${fps[$1]:-}" ]] || awk -v a="$2" -v b="${fps[$1]}" 'BEGIN { exit !(a > b) }'; then fps[$1]="$2"; fi
@@ -167,6 +171,7 @@ for round in $(seq 1 "$repeat"); do
       r="$(json_get "$tmp/reports/$run$t.json" peak_rss_bytes)"
       echo "($run) frames/s $f peak_rss $r ($(du -sb "$tmp/out/$run.h5" | cut -f1) bytes written)"
       keep_best "$run$t" "$f" "$r"
+      digests[$run]="${digests[$run]:-} $(sha256sum < "$tmp/out/$run.h5" | cut -c1-16)"
       rm -f "$tmp/out/$run.h5"
     done
   done
@@ -213,8 +218,21 @@ if [[ -n "$peer_u" ]]; then
   printf '| feet contacts (solve %.1f frames/s, extrapolated) | %.0f | %s | %s |\n' "$peer_solve" "$peer_c" \
     "$(ratio "${fps[c$first]}" "$peer_c")" "$(ratio "${fps[c$last]}" "$peer_c")"
 fi
+echo
+echo "== determinism: each run's archive over rounds x thread counts (SOURCE_DATE_EPOCH set)"
+same=1
+for run in b c d e; do
+  distinct="$(tr ' ' '\n' <<< "${digests[$run]}" | grep . | sort -u)"
+  runs="$(tr ' ' '\n' <<< "${digests[$run]}" | grep -c .)"
+  if [[ "$(grep -c . <<< "$distinct")" == 1 ]]; then
+    echo "($run) identical in all $runs runs: sha256 $distinct..."
+  else
+    echo "($run) DIFFERENT archives over $runs runs:" $distinct; same=0
+  fi
+done
 if [[ -n "$keep" ]]; then
   mkdir -p "$keep"
   cp "$tmp"/reports/*.json "$tmp"/*.toml "$keep"/
   echo "reports and jobs copied to $keep"
 fi
+[[ $same == 1 ]] || { echo "run_e2e.sh: a job wrote different archive bytes between runs" >&2; exit 1; }

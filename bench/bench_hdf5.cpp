@@ -12,8 +12,7 @@
 // before libdeflate called), BM_LibdeflateReused (one compressor, as the codec's
 // thread_local one), BM_LibdeflateAllocPerCall (allocate + free a compressor per chunk: the
 // cost the thread_local avoids), BM_DeflateBytes (h5::deflate_bytes, the codec's path with
-// its output copy). Bytes = uncompressed chunk bytes; counter ratio =
-// raw / compressed.
+// its output copy). Bytes = uncompressed chunk bytes; counter ratio = raw / compressed.
 #include <benchmark/benchmark.h>
 #include <libdeflate.h>
 #include <tbb/global_control.h>

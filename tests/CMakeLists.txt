@@ -3,7 +3,7 @@
 include(GoogleTest)
 
 # The test code itself compiles at -O1 in Release: the engine and io libraries it checks
-# keep -O3, and the 48 test files then build in about 60% of the time (CI's budget).
+# keep -O3; a solver test file builds in 11 s instead of 19 s (CI's 20-minute budget).
 # Results are the same bits: no FMA contraction (motionmill_arch), no fast-math.
 add_library(motionmill_test_options INTERFACE)
 target_compile_options(motionmill_test_options INTERFACE $<$<CONFIG:Release>:-O1>)

@@ -202,12 +202,12 @@ TEST(CliJob, WithSourceDateEpochARerunGivesTheSameBytes) {
   opts.env["SOURCE_DATE_EPOCH"] = "1700000000";
   std::vector<std::string> bytes;
   for (const char* threads : {"1", "2"}) {
+    // HDF5 object times have whole seconds: the second run must start in another second.
+    if (!bytes.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(1100));
     const std::vector<std::string> args = {"run", job, "--threads", threads, "--overwrite"};
     const CliResult run = run_cli(args, opts);
     ASSERT_EQ(run.exit_code, 0) << describe(args, run);
     bytes.push_back(read_text(archive));
-    // HDF5 object times have whole seconds: the second run must start in another second.
-    std::this_thread::sleep_for(std::chrono::milliseconds(1100));
   }
   ASSERT_GT(bytes[0].size(), 100000u);
   EXPECT_TRUE(bytes[0] == bytes[1]) << "the two archives differ";
@@ -234,7 +234,8 @@ TEST(CliJob, AMalformedSourceDateEpochIsAnError) {
     EXPECT_NE(run.err.find("SOURCE_DATE_EPOCH is '" + std::string(value) + "', expected whole seconds"),
               std::string::npos)
         << run.err;
-    EXPECT_FALSE(std::filesystem::exists(dir / "out/a.h5"));
+    // Not the archive, nor a partial one: the output folder holds no file.
+    EXPECT_TRUE(!std::filesystem::exists(dir / "out") || std::filesystem::is_empty(dir / "out"));
   }
 }
 

@@ -12,7 +12,9 @@
 // before libdeflate called), BM_LibdeflateReused (one compressor, as the codec's
 // thread_local one), BM_LibdeflateAllocPerCall (allocate + free a compressor per chunk: the
 // cost the thread_local avoids), BM_DeflateBytes (h5::deflate_bytes, the codec's path with
-// its output copy). Bytes = uncompressed chunk bytes; counter ratio = raw / compressed.
+// its output copy: level 1 is fast_deflate, 4 is libdeflate), BM_FastZlibCompress (level
+// 1's own encoder, io/hdf5/fast_deflate.h, straight into a buffer, as BM_LibdeflateReused).
+// Bytes = uncompressed chunk bytes; counter ratio = raw / compressed.
 #include <benchmark/benchmark.h>
 #include <libdeflate.h>
 #include <tbb/global_control.h>
@@ -29,6 +31,7 @@
 #include "bench/bench_clip.h"
 #include "io/hdf5/archive_writer.h"
 #include "io/hdf5/chunk_codec.h"
+#include "io/hdf5/fast_deflate.h"
 
 namespace motionmill::bench {
 namespace {
@@ -238,6 +241,22 @@ void BM_LibdeflateAllocPerCall(benchmark::State& state) {
   finish_codec(state, in.size(), n);
 }
 
+// Level 1's encoder (io/hdf5/fast_deflate.h) on the same chunk, blocks per byte plane as
+// encode_f32_chunk calls it.
+void BM_FastZlibCompress(benchmark::State& state) {
+  const Payload& p = payload();
+  if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
+  const std::vector<std::uint8_t>& in = shuffled_chunk();
+  const size_t plane = in.size() / sizeof(float);
+  std::vector<std::uint8_t> out(io::h5::fast_zlib_bound(in.size(), plane));
+  size_t n = 0;
+  for (auto _ : state) {
+    n = io::h5::fast_zlib_compress(in, plane, out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  finish_codec(state, in.size(), n);
+}
+
 void BM_DeflateBytes(benchmark::State& state) {
   const Payload& p = payload();
   if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
@@ -256,6 +275,7 @@ void BM_DeflateBytes(benchmark::State& state) {
 BENCHMARK(BM_ZlibCompress2)->ArgName("level")->Arg(1)->Arg(4)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_LibdeflateReused)->ArgName("level")->Arg(1)->Arg(4)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_LibdeflateAllocPerCall)->ArgName("level")->Arg(1)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_FastZlibCompress)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_DeflateBytes)->ArgName("level")->Arg(1)->Arg(4)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <libdeflate.h>
 
+#include "io/hdf5/fast_deflate.h"
+
 #include <array>
 #include <bit>
 #include <cstddef>
@@ -87,12 +89,19 @@ void unshuffle_bytes(std::span<const std::uint8_t> in, std::size_t type_size, st
 
 namespace {
 
-Status deflate_into(std::span<const std::uint8_t> in, int level, LargeVector<std::uint8_t>& out) {
+// `segment`: level 1 starts a new block at each multiple of it (a shuffled chunk's byte
+// planes); 0 for none. Levels 2..9 ignore it.
+Status deflate_into(std::span<const std::uint8_t> in, int level, std::size_t segment, LargeVector<std::uint8_t>& out) {
   if (level < 1 || level > 9)
     return codec_error(ErrorCode::kInvalidArgument, "deflate level " + std::to_string(level) + " is not in 1..9");
   if (in.size() > kMaxChunkBytes)
     return codec_error(ErrorCode::kInvalidArgument, "chunk of " + std::to_string(in.size()) +
                                                         " bytes is larger than an HDF5 chunk can be (4 GiB)");
+  if (level == 1) {
+    out.resize(fast_zlib_bound(in.size(), segment));
+    out.resize(fast_zlib_compress(in, segment, out.data()));
+    return {};
+  }
   libdeflate_compressor* c = thread_compressor(level);
   if (c == nullptr)
     return codec_error(ErrorCode::kInternal, "cannot allocate a libdeflate compressor (level " +
@@ -113,7 +122,7 @@ Status deflate_into(std::span<const std::uint8_t> in, int level, LargeVector<std
 
 Result<std::vector<std::uint8_t>> deflate_bytes(std::span<const std::uint8_t> in, int level) {
   LargeVector<std::uint8_t>& scratch = thread_scratch();
-  MOTIONMILL_RETURN_IF_ERROR(deflate_into(in, level, scratch));
+  MOTIONMILL_RETURN_IF_ERROR(deflate_into(in, level, 0, scratch));
   return std::vector<std::uint8_t>(scratch.begin(), scratch.end());
 }
 
@@ -146,7 +155,7 @@ Status encode_f32_chunk_into(std::span<const float> values, int level, LargeVect
   thread_local LargeVector<std::uint8_t> shuffled;
   shuffled.resize(raw.size());
   shuffle_bytes(raw, sizeof(float), shuffled);
-  return deflate_into(shuffled, level, out);
+  return deflate_into(shuffled, level, values.size(), out);
 }
 
 Result<std::vector<std::uint8_t>> encode_f32_chunk(std::span<const float> values, int level) {

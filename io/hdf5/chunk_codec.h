@@ -7,18 +7,20 @@
 //
 // Why do it ourselves: the serial HDF5 build runs its filters on the calling thread, one
 // chunk after the other, so a compressed write does not scale with threads.
-// Deflate is libdeflate's (libdeflate_zlib_compress, several times faster than zlib's
-// compress2 at the same level); it writes a standard zlib stream (RFC 1950), which
-// HDF5's deflate filter (zlib inflate) and h5py decode. The bytes differ from what
-// HDF5's own filter (zlib compress2) would store for the same chunk; the decoded values
-// are the same.
-// Determinism: libdeflate's output depends only on the level and the input (no threads,
-// no global state, no timing inside it), and each chunk is encoded on its own, so the
-// stored bytes do not depend on the thread count or the order of work. They may differ
-// between libdeflate versions (as zlib's could between zlib versions).
-// (ISA-L's igzip was the level-1 encoder for a while: 3.9x faster, but inside this
-// program it now and then encoded a chunk as another valid stream of the same bytes, a
-// cause not found; see the issue 7 notes. Deterministic archives come first.)
+// Deflate: level 1 (the fast setting) is our own encoder (io/hdf5/fast_deflate.h: greedy
+// LZ77 and dynamic Huffman blocks per shuffled byte plane, ~2.4x libdeflate's level 1 on
+// archive chunks, 0.6% larger); levels 2..9 are libdeflate's (libdeflate_zlib_compress,
+// several times faster than zlib's compress2 at the same level). Both write a standard
+// zlib stream (RFC 1950), which HDF5's deflate filter (zlib inflate) and h5py decode. The
+// bytes differ from what HDF5's own filter (zlib compress2) would store for the same
+// chunk; the decoded values are the same.
+// Determinism: both encoders' output depends only on the level and the input (no threads,
+// no global state, no timing inside them), and each chunk is encoded on its own, so the
+// stored bytes do not depend on the thread count or the order of work. Levels 2..9 may
+// differ between libdeflate versions (as zlib's could between zlib versions).
+// (ISA-L's igzip was the level-1 encoder for a while: fast, but inside this program it
+// now and then encoded a chunk as another valid stream of the same bytes, a cause not
+// found; see the issue 7 notes. Deterministic archives come first.)
 // Thread-safety: call from any thread. Each thread keeps its own libdeflate compressor
 // per level, decompressor and scratch buffer (thread_local, made on first use, freed at
 // thread exit); nothing is shared between threads.
@@ -41,7 +43,7 @@ void shuffle_bytes(std::span<const std::uint8_t> in, std::size_t type_size, std:
 void unshuffle_bytes(std::span<const std::uint8_t> in, std::size_t type_size, std::span<std::uint8_t> out);
 
 // A zlib stream (RFC 1950, what H5Z_FILTER_DEFLATE inflates) of `in` at `level` 1..9
-// (libdeflate's levels; it accepts 0..12, the archive's contract is zlib's 1..9).
+// (1: fast_deflate; 2..9: libdeflate's levels; the archive's contract is zlib's 1..9).
 // Rejects a level outside 1..9 and an input larger than an HDF5 chunk (> 4 GiB - 1) with
 // kInvalidArgument; kInternal if a compressor cannot be allocated.
 Result<std::vector<std::uint8_t>> deflate_bytes(std::span<const std::uint8_t> in, int level);

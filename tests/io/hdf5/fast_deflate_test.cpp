@@ -141,6 +141,37 @@ TEST(FastDeflate, ManyShortMatchesFillSeveralBlocks) {
   EXPECT_LT(compress(in, 0).size(), in.size() / 2);
 }
 
+TEST(FastDeflate, RandomMixturesOfRunsRepeatsAndNoiseRoundTrip) {
+  // 300 inputs stitched from pieces of noise, runs, small alphabets and copies of earlier
+  // bytes at random distances (some beyond the window), with random segment sizes.
+  std::mt19937_64 rng(31);
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<std::uint8_t> in;
+    const std::size_t target = rng() % 200000;
+    while (in.size() < target) {
+      const std::size_t len = 1 + rng() % 3000;
+      switch (rng() % 4) {
+        case 0:
+          for (std::size_t i = 0; i < len; ++i) in.push_back(static_cast<std::uint8_t>(rng()));
+          break;
+        case 1:
+          in.insert(in.end(), len, static_cast<std::uint8_t>(rng()));
+          break;
+        case 2:
+          for (std::size_t i = 0; i < len; ++i) in.push_back(static_cast<std::uint8_t>(rng() % 3));
+          break;
+        default:
+          if (in.empty()) break;
+          const std::size_t distance = 1 + rng() % std::min<std::size_t>(in.size(), 40000);
+          for (std::size_t i = 0; i < len; ++i) in.push_back(in[in.size() - distance]);
+      }
+    }
+    const std::size_t segment = (rng() % 3 == 0) ? 0 : 1 + rng() % 70000;
+    expect_round_trip(in, segment, "trial " + std::to_string(trial));
+    if (::testing::Test::HasFailure()) return;
+  }
+}
+
 TEST(FastDeflate, SegmentsOfAShuffledChunkRoundTrip) {
   const std::vector<std::uint8_t> chunk = shuffled_wave(1024 * 31 * 4, 3);
   const std::size_t plane = chunk.size() / 4;

@@ -1,6 +1,7 @@
 # libFuzzer targets (clang only): cmake -DCMAKE_CXX_COMPILER=clang++ -DMOTIONMILL_BUILD_FUZZ=ON.
 # The top-level CMakeLists adds this folder when MOTIONMILL_BUILD_FUZZ is ON.
-# run_fuzz.sh SECONDS builds and runs bvh_fuzz with a seed corpus made from tests/data/bvh.
+# run_fuzz.sh SECONDS builds and runs bvh_fuzz with a seed corpus made from tests/data/bvh,
+# then deflate_fuzz (level 1's encoder against zlib inflate).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "MOTIONMILL_BUILD_FUZZ needs clang (libFuzzer); CMAKE_CXX_COMPILER is ${CMAKE_CXX_COMPILER_ID}")
 endif()
@@ -23,3 +24,14 @@ add_executable(bvh_fuzz bvh_fuzz.cpp)
 target_compile_options(bvh_fuzz PRIVATE ${motionmill_fuzz_flags})
 target_link_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(bvh_fuzz PRIVATE motionmill_bvh_fuzzlib motionmill_warnings)
+
+# Level 1's deflate encoder alone (io/hdf5/fast_deflate.cpp), checked against zlib inflate;
+# libdeflate gives it Adler-32.
+find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
+find_library(LIBDEFLATE_LIBRARY NAMES deflate REQUIRED)
+find_library(ZLIB_LIBRARY NAMES z REQUIRED)
+add_executable(deflate_fuzz deflate_fuzz.cpp ${MOTIONMILL_SOURCE_ROOT}/io/hdf5/fast_deflate.cpp)
+target_include_directories(deflate_fuzz PRIVATE ${MOTIONMILL_SOURCE_ROOT} ${LIBDEFLATE_INCLUDE_DIR})
+target_compile_options(deflate_fuzz PRIVATE ${motionmill_fuzz_flags})
+target_link_options(deflate_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(deflate_fuzz PRIVATE ${LIBDEFLATE_LIBRARY} ${ZLIB_LIBRARY} motionmill_arch motionmill_warnings)

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer target for the BVH reader and runs it for SECONDS (default 60) with a
-# seed corpus made from tests/data/bvh (valid fixtures and the invalid/ cases).
+# seed corpus made from tests/data/bvh (valid fixtures and the invalid/ cases); then the
+# target for level 1's deflate encoder for half as long (seeds: the same fixtures, which
+# have runs and repeats, and an empty corpus entry).
 # Exit status: 0 = no crash found; non-zero = libFuzzer found a crash (the reproducer is
 # written to the build directory as crash-*; add it to tests/data/bvh/invalid/ or a unit test).
 # Usage: tests/fuzz/run_fuzz.sh [SECONDS] [BUILD_DIR]
@@ -17,7 +19,7 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" \
       -DCMAKE_C_COMPILER=clang -DMOTIONMILL_BUILD_FUZZ=ON -DMOTIONMILL_BUILD_TESTS=OFF \
       -DMOTIONMILL_BUILD_BENCH=OFF -DMOTIONMILL_NATIVE=OFF > "$build/configure.log"
-cmake --build "$build" --target bvh_fuzz -j2
+cmake --build "$build" --target bvh_fuzz deflate_fuzz -j2
 
 corpus="$(mktemp -d)"
 trap 'rm -rf "$corpus"' EXIT
@@ -28,3 +30,9 @@ done
 cd "$build"
 ./tests/fuzz/bvh_fuzz -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
                       -print_final_stats=1 "$corpus"
+
+deflate_corpus="$(mktemp -d)"
+trap 'rm -rf "$corpus" "$deflate_corpus"' EXIT
+cp "$corpus"/* "$deflate_corpus"/
+./tests/fuzz/deflate_fuzz -max_total_time="$(( (seconds + 1) / 2 ))" -max_len=262144 -timeout=10 \
+                          -rss_limit_mb=2048 -print_final_stats=1 "$deflate_corpus"

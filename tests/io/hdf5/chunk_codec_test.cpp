@@ -1,6 +1,7 @@
-// Parallel chunk compression (issue 7): our shuffle + deflate (libdeflate) must give chunks
-// that HDF5's standard filters (zlib inflate) undo to the same values, the datasets must
-// declare those filters, and the stored bytes must not depend on the thread count.
+// Parallel chunk compression (issue 7): our shuffle + deflate (level 1: fast_deflate, 2-9:
+// libdeflate) must give chunks that HDF5's standard filters (zlib inflate) undo to the same
+// values, the datasets must declare those filters, and the stored bytes must not depend on
+// the thread count.
 
 #include <gtest/gtest.h>
 #include <hdf5.h>

@@ -73,9 +73,10 @@ TEST(H5py, ReadsTheArchiveWithStrStringsAndWFirstQuaternions) {
             "(30, 7, 4) float32 [0.5, 0.5, -0.5, 0.5] ['j0', 'j1']\n");
 }
 
-// Compressed chunks are ours (libdeflate, H5Dwrite_chunk, issue 7): h5py must undo them
-// with the standard gzip + shuffle filters to exactly the values of an uncompressed archive
-// of the same clip, across several chunks with a partial last one.
+// Compressed chunks are ours (level 1: io/hdf5/fast_deflate, 9: libdeflate; H5Dwrite_chunk,
+// issue 7): h5py must undo them with the standard gzip + shuffle filters to exactly the
+// values of an uncompressed archive of the same clip, across several chunks with a partial
+// last one.
 TEST(H5py, ReadsOurDeflatedChunksToTheValuesOfAnUncompressedArchive) {
   const std::string python = find_python_with_h5py();
   if (python.empty()) GTEST_SKIP() << "python3 with h5py not found (apt install python3-h5py)";

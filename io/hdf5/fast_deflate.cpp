@@ -12,7 +12,8 @@ namespace motionmill::io::h5 {
 
 namespace {
 
-static_assert(std::endian::native == std::endian::little, "fast_deflate writes its bit buffer little-endian");
+static_assert(std::endian::native == std::endian::little,
+              "fast_deflate writes its bit buffer little-endian");
 
 // RFC 1951 limits.
 constexpr std::size_t kWindow = 32768;
@@ -24,8 +25,9 @@ constexpr int kNumDist = 30;
 constexpr int kNumCodeLen = 19;
 constexpr int kEndOfBlock = 256;
 
-// 2^13 four-byte entries: the table stays in L1 (48 KiB). On archive chunks (shuffled
-// rotations and positions) 2^15 entries compress 0.5% better and run at half the speed.
+// 2^13 four-byte entries: the 32 KiB table stays in the L1 data cache. On archive chunks
+// (shuffled rotations and positions) 2^15 entries compress 0.5% better and run at half
+// the speed.
 constexpr int kHashBits = 13;
 // A block ends after this many sequences, so a block's codes follow its data.
 constexpr std::size_t kMaxSequences = 1u << 15;
@@ -66,8 +68,8 @@ constexpr LengthCode length_code(unsigned length) {
   if (length == 258) return {285, 0, 0};
   if (x < 8) return {static_cast<std::uint16_t>(257 + x), 0, 0};
   const unsigned nb = static_cast<unsigned>(std::bit_width(x)) - 1;  // 3..7
-  return {static_cast<std::uint16_t>(257 + 4 * (nb - 1) + ((x >> (nb - 2)) & 3)), static_cast<std::uint8_t>(nb - 2),
-          static_cast<std::uint8_t>(x & ((1u << (nb - 2)) - 1))};
+  return {static_cast<std::uint16_t>(257 + 4 * (nb - 1) + ((x >> (nb - 2)) & 3)),
+          static_cast<std::uint8_t>(nb - 2), static_cast<std::uint8_t>(x & ((1u << (nb - 2)) - 1))};
 }
 constexpr std::array<LengthCode, 259> make_length_table() {
   std::array<LengthCode, 259> t{};
@@ -87,7 +89,9 @@ DistanceCode distance_code(unsigned distance) {  // 1..32768
   const unsigned nb = static_cast<unsigned>(std::bit_width(x)) - 1;  // 2..14
   return {2 * nb + ((x >> (nb - 1)) & 1), nb - 1, x & ((1u << (nb - 1)) - 1)};
 }
-constexpr unsigned distance_extra_bits(int symbol) { return symbol < 4 ? 0 : static_cast<unsigned>(symbol / 2 - 1); }
+constexpr unsigned distance_extra_bits(int symbol) {
+  return symbol < 4 ? 0 : static_cast<unsigned>(symbol / 2 - 1);
+}
 constexpr unsigned length_extra_bits(int symbol) {
   return (symbol < 265 || symbol == 285) ? 0 : static_cast<unsigned>((symbol - 261) / 4);
 }
@@ -155,15 +159,17 @@ void canonical_codes(std::span<const std::uint8_t> lens, std::span<std::uint16_t
 }
 
 // Order in which the code-length code's lengths are sent (RFC 1951 3.2.7).
-constexpr std::array<std::uint8_t, kNumCodeLen> kCodeLenOrder = {16, 17, 18, 0, 8, 7, 9, 6, 10, 5,
-                                                                 11, 4, 12, 3, 13, 2, 14, 1, 15};
+constexpr std::array<std::uint8_t, kNumCodeLen> kCodeLenOrder = {16, 17, 18, 0, 8,  7, 9,  6, 10, 5,
+                                                                 11, 4,  12, 3, 13, 2, 14, 1, 15};
 
 // One symbol of the run-length coded code lengths: 0..15, or 16/17/18 with a repeat count.
 struct HeaderSymbol {
   std::uint8_t symbol;
   std::uint8_t extra;
 };
-constexpr unsigned header_extra_bits(unsigned symbol) { return symbol == 16 ? 2 : symbol == 17 ? 3 : symbol == 18 ? 7 : 0; }
+constexpr unsigned header_extra_bits(unsigned symbol) {
+  return symbol == 16 ? 2 : symbol == 17 ? 3 : symbol == 18 ? 7 : 0;
+}
 
 // The Huffman codes of one dynamic block, its header, and its exact size in bits.
 struct BlockCodes {
@@ -182,9 +188,13 @@ struct BlockCodes {
 // Gives a code at least two symbols (a one-symbol code is incomplete, which inflaters
 // reject): the unused ones cost nothing in the data.
 void ensure_two_symbols(std::span<std::uint32_t> freq) {
-  const auto used = std::count_if(freq.begin(), freq.end(), [](std::uint32_t f) { return f != 0; });
-  for (std::size_t s = 0, added = 0; static_cast<std::size_t>(used) + added < 2; ++s)
-    if (freq[s] == 0) freq[s] = 1, ++added;
+  auto used = std::count_if(freq.begin(), freq.end(), [](std::uint32_t f) { return f != 0; });
+  for (std::size_t s = 0; used < 2; ++s) {
+    if (freq[s] == 0) {
+      freq[s] = 1;
+      ++used;
+    }
+  }
 }
 
 int used_count(std::span<const std::uint8_t> lens, int minimum) {
@@ -210,12 +220,14 @@ void run_length_code(BlockCodes& b) {
     while (i + run < total && lens[i + run] == v) ++run;
     i += run;
     if (v == 0) {
-      for (; run >= 11; run -= std::min<std::size_t>(run, 138)) emit(18, static_cast<unsigned>(std::min<std::size_t>(run, 138) - 11));
+      for (; run >= 11; run -= std::min<std::size_t>(run, 138))
+        emit(18, static_cast<unsigned>(std::min<std::size_t>(run, 138) - 11));
       if (run >= 3) emit(17, static_cast<unsigned>(run - 3)), run = 0;
       for (; run > 0; --run) emit(0, 0);
     } else {
       emit(v, 0);
-      for (--run; run >= 3; run -= std::min<std::size_t>(run, 6)) emit(16, static_cast<unsigned>(std::min<std::size_t>(run, 6) - 3));
+      for (--run; run >= 3; run -= std::min<std::size_t>(run, 6))
+        emit(16, static_cast<unsigned>(std::min<std::size_t>(run, 6) - 3));
       for (; run > 0; --run) emit(v, 0);
     }
   }
@@ -244,7 +256,8 @@ void build_block_codes(const std::array<std::uint32_t, kNumLitLen>& lit_freq,
   detail::huffman_code_lengths(cf, 7, b.clen_lens);
   canonical_codes(b.clen_lens, b.clen_codes);
   b.nclen = kNumCodeLen;
-  while (b.nclen > 4 && b.clen_lens[kCodeLenOrder[static_cast<std::size_t>(b.nclen - 1)]] == 0) --b.nclen;
+  while (b.nclen > 4 && b.clen_lens[kCodeLenOrder[static_cast<std::size_t>(b.nclen - 1)]] == 0)
+    --b.nclen;
 
   std::uint64_t bits = 3 + 5 + 5 + 4 + 3 * static_cast<std::uint64_t>(b.nclen);
   for (std::size_t i = 0; i < b.header_size; ++i)
@@ -276,8 +289,9 @@ void write_stored(BitWriter& bw, const std::uint8_t* bytes, std::size_t size, bo
     bw.align();
     const auto len = static_cast<std::uint16_t>(piece);
     const auto nlen = static_cast<std::uint16_t>(~len);
-    const std::uint8_t head[4] = {static_cast<std::uint8_t>(len), static_cast<std::uint8_t>(len >> 8),
-                                  static_cast<std::uint8_t>(nlen), static_cast<std::uint8_t>(nlen >> 8)};
+    const std::uint8_t head[4] = {
+        static_cast<std::uint8_t>(len), static_cast<std::uint8_t>(len >> 8),
+        static_cast<std::uint8_t>(nlen), static_cast<std::uint8_t>(nlen >> 8)};
     std::memcpy(bw.out, head, 4);
     if (piece > 0) std::memcpy(bw.out + 4, bytes + done, piece);
     bw.out += 4 + piece;
@@ -285,8 +299,8 @@ void write_stored(BitWriter& bw, const std::uint8_t* bytes, std::size_t size, bo
   } while (done < size);
 }
 
-void write_dynamic(BitWriter& bw, const BlockCodes& b, const std::uint8_t* bytes, std::span<const Sequence> sequences,
-                   bool final) {
+void write_dynamic(BitWriter& bw, const BlockCodes& b, const std::uint8_t* bytes,
+                   std::span<const Sequence> sequences, bool final) {
   bw.put(final ? 1 : 0, 1);
   bw.put(2, 2);  // BTYPE 10: dynamic Huffman codes
   bw.put(static_cast<unsigned>(b.nlit - 257), 5);
@@ -304,20 +318,19 @@ void write_dynamic(BitWriter& bw, const BlockCodes& b, const std::uint8_t* bytes
     bw.flush();
   }
   for (const Sequence& s : sequences) {
-    const std::uint8_t* lit = bytes;
-    const std::uint8_t* lit_end = bytes + s.literals;
+    std::size_t k = 0;
     // Three literals of at most 15 bits fit the 64-bit buffer after a flush.
-    for (; lit + 3 <= lit_end; lit += 3) {
-      bw.put(b.lit_codes[lit[0]], b.lit_lens[lit[0]]);
-      bw.put(b.lit_codes[lit[1]], b.lit_lens[lit[1]]);
-      bw.put(b.lit_codes[lit[2]], b.lit_lens[lit[2]]);
+    for (; k + 3 <= s.literals; k += 3) {
+      bw.put(b.lit_codes[bytes[k]], b.lit_lens[bytes[k]]);
+      bw.put(b.lit_codes[bytes[k + 1]], b.lit_lens[bytes[k + 1]]);
+      bw.put(b.lit_codes[bytes[k + 2]], b.lit_lens[bytes[k + 2]]);
       bw.flush();
     }
-    for (; lit < lit_end; ++lit) {
-      bw.put(b.lit_codes[*lit], b.lit_lens[*lit]);
+    for (; k < s.literals; ++k) {
+      bw.put(b.lit_codes[bytes[k]], b.lit_lens[bytes[k]]);
       bw.flush();
     }
-    bytes = lit_end;
+    bytes += s.literals;
     if (s.length == 0) continue;
     const LengthCode lc = kLengthTable[s.length];
     bw.put(b.lit_codes[lc.symbol], b.lit_lens[lc.symbol]);
@@ -344,7 +357,8 @@ struct Scratch {
 // Greedy matching from `pos` towards `end` (<= in_size): fills the scratch's sequences
 // and symbol counts and returns where the block ends (end, or earlier when the sequence
 // buffer is full).
-std::size_t find_sequences(const std::uint8_t* in, std::size_t pos, std::size_t end, Scratch& s, std::size_t& count) {
+std::size_t find_sequences(const std::uint8_t* in, std::size_t pos, std::size_t end, Scratch& s,
+                           std::size_t& count) {
   s.lit_freq.fill(0);
   s.dist_freq.fill(0);
   std::uint32_t* table = s.table.data();
@@ -363,7 +377,8 @@ std::size_t find_sequences(const std::uint8_t* in, std::size_t pos, std::size_t 
     // candidate < pos always (the table holds earlier positions); distance 1..32768.
     if (pos - candidate - 1 < kWindow && load32(in + candidate) == v) {
       const std::size_t limit = std::min(kMaxMatch, end - pos);
-      const std::size_t length = kMinMatch + match_length(in + candidate + kMinMatch, in + pos + kMinMatch, limit - kMinMatch);
+      const std::size_t length = kMinMatch + match_length(in + candidate + kMinMatch,
+                                                          in + pos + kMinMatch, limit - kMinMatch);
       count_literals(anchor, pos);
       ++lit_freq[kLengthTable[length].symbol];
       ++s.dist_freq[distance_code(static_cast<unsigned>(pos - candidate)).symbol];
@@ -403,7 +418,8 @@ std::size_t max_blocks(std::size_t in_size, std::size_t segment) {
 
 namespace detail {
 
-void huffman_code_lengths(std::span<const std::uint32_t> freq, int max_len, std::span<std::uint8_t> lens) {
+void huffman_code_lengths(std::span<const std::uint32_t> freq, int max_len,
+                          std::span<std::uint8_t> lens) {
   constexpr std::size_t kMaxSymbols = 288;
   const std::size_t n = std::min(freq.size(), kMaxSymbols);
   std::array<std::uint32_t, kMaxSymbols> f{};
@@ -428,7 +444,9 @@ void huffman_code_lengths(std::span<const std::uint32_t> freq, int max_len, std:
     for (std::size_t i = 0; i < m; ++i) weight[i] = f[symbols[i]];
     // Two-queue Huffman: leaves and merged nodes both come out in ascending weight.
     std::size_t leaf = 0, node = m, next = m;
-    auto take = [&] { return (leaf < m && (node >= next || weight[leaf] <= weight[node])) ? leaf++ : node++; };
+    auto take = [&] {
+      return (leaf < m && (node >= next || weight[leaf] <= weight[node])) ? leaf++ : node++;
+    };
     for (std::size_t k = 0; k + 1 < m; ++k) {
       const std::size_t a = take();
       const std::size_t b = take();
@@ -459,7 +477,8 @@ std::size_t fast_zlib_bound(std::size_t in_size, std::size_t segment) {
   return 2 + in_size + 6 * pieces + 4 + 8;
 }
 
-std::size_t fast_zlib_compress(std::span<const std::uint8_t> in, std::size_t segment, std::uint8_t* out) {
+std::size_t fast_zlib_compress(std::span<const std::uint8_t> in, std::size_t segment,
+                               std::uint8_t* out) {
   Scratch& s = thread_scratch();
   const std::uint8_t* src = in.data();
   const std::size_t size = in.size();
@@ -469,7 +488,8 @@ std::size_t fast_zlib_compress(std::span<const std::uint8_t> in, std::size_t seg
   std::fill(s.table.begin(), s.table.end(), 0u);
   if (size == 0) write_stored(bw, src, 0, true);
   for (std::size_t pos = 0; pos < size;) {
-    const std::size_t segment_end = segment == 0 ? size : std::min(size, (pos / segment + 1) * segment);
+    const std::size_t segment_end =
+        segment == 0 ? size : std::min(size, (pos / segment + 1) * segment);
     const std::size_t start = pos;
     std::size_t count = 0;
     pos = find_sequences(src, pos, segment_end, s, count);
@@ -482,8 +502,9 @@ std::size_t fast_zlib_compress(std::span<const std::uint8_t> in, std::size_t seg
   }
   bw.align();
   const std::uint32_t adler = libdeflate_adler32(1, src, size);
-  const std::uint8_t trailer[4] = {static_cast<std::uint8_t>(adler >> 24), static_cast<std::uint8_t>(adler >> 16),
-                                   static_cast<std::uint8_t>(adler >> 8), static_cast<std::uint8_t>(adler)};
+  const std::uint8_t trailer[4] = {
+      static_cast<std::uint8_t>(adler >> 24), static_cast<std::uint8_t>(adler >> 16),
+      static_cast<std::uint8_t>(adler >> 8), static_cast<std::uint8_t>(adler)};
   std::memcpy(bw.out, trailer, 4);
   return static_cast<std::size_t>(bw.out + 4 - out);
 }

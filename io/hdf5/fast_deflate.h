@@ -30,14 +30,16 @@ std::size_t fast_zlib_bound(std::size_t in_size, std::size_t segment);
 // Writes a zlib stream of `in` to `out` (at least fast_zlib_bound bytes) and returns its
 // size. No block spans a multiple of `segment` bytes (0: blocks are cut only by the
 // encoder's own limit), so each segment gets its own Huffman codes.
-std::size_t fast_zlib_compress(std::span<const std::uint8_t> in, std::size_t segment, std::uint8_t* out);
+std::size_t fast_zlib_compress(std::span<const std::uint8_t> in, std::size_t segment,
+                               std::uint8_t* out);
 
 namespace detail {
 // Huffman code lengths for `freq` (symbols with frequency 0 get length 0), none longer
 // than `max_len`: the optimal code, or, where that is too deep, the optimal code of the
 // frequencies halved until it fits (always a complete prefix code). Needs at least two
 // non-zero frequencies and freq.size() <= 288; lens.size() == freq.size().
-void huffman_code_lengths(std::span<const std::uint32_t> freq, int max_len, std::span<std::uint8_t> lens);
+void huffman_code_lengths(std::span<const std::uint32_t> freq, int max_len,
+                          std::span<std::uint8_t> lens);
 }  // namespace detail
 
 }  // namespace motionmill::io::h5

@@ -21,8 +21,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (n + 8 > bound) __builtin_trap();  // the encoder's 8-byte writes need the slack
   std::vector<std::uint8_t> back(in.size() + 1);
   uLongf back_size = static_cast<uLongf>(back.size());
-  if (uncompress(back.data(), &back_size, out.data(), static_cast<uLong>(n)) != Z_OK) __builtin_trap();
-  if (back_size != in.size() || (!in.empty() && std::memcmp(back.data(), in.data(), in.size()) != 0))
+  if (uncompress(back.data(), &back_size, out.data(), static_cast<uLong>(n)) != Z_OK)
+    __builtin_trap();
+  if (back_size != in.size() ||
+      (!in.empty() && std::memcmp(back.data(), in.data(), in.size()) != 0))
     __builtin_trap();
   return 0;
 }

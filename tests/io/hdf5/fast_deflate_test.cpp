@@ -28,7 +28,8 @@ std::vector<std::uint8_t> compress(std::span<const std::uint8_t> in, std::size_t
 }
 
 // Inflates with zlib (exact size, nothing after the stream) and with libdeflate.
-void expect_round_trip(std::span<const std::uint8_t> in, std::size_t segment, const std::string& what) {
+void expect_round_trip(std::span<const std::uint8_t> in, std::size_t segment,
+                       const std::string& what) {
   const std::vector<std::uint8_t> z = compress(in, segment);
   ASSERT_LE(z.size() + 8, h5::fast_zlib_bound(in.size(), segment)) << what;
   std::vector<std::uint8_t> back(in.size() + 1, 0xAB);
@@ -63,8 +64,10 @@ std::vector<std::uint8_t> shuffled_wave(std::size_t floats, std::uint64_t seed) 
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<float> noise(-1e-3f, 1e-3f);
   std::vector<float> v(floats);
-  for (std::size_t i = 0; i < floats; ++i) v[i] = std::sin(0.01f * static_cast<float>(i)) + noise(rng);
-  const std::span<const std::uint8_t> raw(reinterpret_cast<const std::uint8_t*>(v.data()), v.size() * 4);
+  for (std::size_t i = 0; i < floats; ++i)
+    v[i] = std::sin(0.01f * static_cast<float>(i)) + noise(rng);
+  const std::span<const std::uint8_t> raw(reinterpret_cast<const std::uint8_t*>(v.data()),
+                                          v.size() * 4);
   std::vector<std::uint8_t> out(raw.size());
   h5::shuffle_bytes(raw, 4, out);
   return out;
@@ -105,7 +108,8 @@ TEST(FastDeflate, RepeatsAtTheWindowsEdge) {
   };
   const std::size_t inside = stream_size(32768);
   const std::size_t beyond = stream_size(32769);
-  EXPECT_GT(beyond, inside + 100) << "at 32768 the repeat is one match, at 32769 it is 200 literals";
+  EXPECT_GT(beyond, inside + 100)
+      << "at 32768 the repeat is one match, at 32769 it is 200 literals";
   EXPECT_LT(stream_size(32767), beyond - 100);
   // Random data repeated at a period of 1000: all but the first copy are matches.
   const std::vector<std::uint8_t> block = random_bytes(1000, 2);
@@ -175,7 +179,8 @@ TEST(FastDeflate, RandomMixturesOfRunsRepeatsAndNoiseRoundTrip) {
 TEST(FastDeflate, SegmentsOfAShuffledChunkRoundTrip) {
   const std::vector<std::uint8_t> chunk = shuffled_wave(1024 * 31 * 4, 3);
   const std::size_t plane = chunk.size() / 4;
-  for (const std::size_t segment : {std::size_t{0}, plane, plane + 1, std::size_t{1000}, chunk.size() * 2})
+  for (const std::size_t segment :
+       {std::size_t{0}, plane, plane + 1, std::size_t{1000}, chunk.size() * 2})
     expect_round_trip(chunk, segment, "segment " + std::to_string(segment));
 }
 
@@ -229,7 +234,8 @@ TEST(FastDeflate, HuffmanLengthsAreOptimalWhenShallowAndCompleteWhenLimited) {
   std::mt19937_64 rng(11);
   for (int trial = 0; trial < 50; ++trial) {
     std::vector<std::uint32_t> f(286);
-    for (std::uint32_t& x : f) x = (rng() % 4 == 0) ? 0 : static_cast<std::uint32_t>(rng() % 900 + 100);
+    for (std::uint32_t& x : f)
+      x = (rng() % 4 == 0) ? 0 : static_cast<std::uint32_t>(rng() % 900 + 100);
     f[0] = f[1] = 100;
     std::vector<std::uint8_t> l(f.size());
     h5::detail::huffman_code_lengths(f, 15, l);
@@ -285,10 +291,12 @@ TEST(FastDeflate, CompressesArchiveLikeChunksAboutAsWellAsLibdeflateLevel1) {
   libdeflate_compressor* c = libdeflate_alloc_compressor(1);
   ASSERT_NE(c, nullptr);
   std::vector<std::uint8_t> out(libdeflate_zlib_compress_bound(c, chunk.size()));
-  const std::size_t theirs = libdeflate_zlib_compress(c, chunk.data(), chunk.size(), out.data(), out.size());
+  const std::size_t theirs =
+      libdeflate_zlib_compress(c, chunk.data(), chunk.size(), out.data(), out.size());
   libdeflate_free_compressor(c);
   ASSERT_GT(theirs, 0u);
-  EXPECT_LT(static_cast<double>(ours), 1.03 * static_cast<double>(theirs)) << ours << " vs " << theirs;
+  EXPECT_LT(static_cast<double>(ours), 1.03 * static_cast<double>(theirs))
+      << ours << " vs " << theirs;
 }
 
 }  // namespace

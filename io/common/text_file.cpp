@@ -31,8 +31,11 @@ Result<LargeVector<char>> read_file_bytes(const std::string& path, size_t max_by
                               std::to_string(max_bytes));
   }
   // The size is a hint (pipes and special files report none or change while read): read
-  // until EOF, growing past it if needed, never beyond max_bytes.
-  LargeVector<char> data(std::min(max_bytes, size > 0 ? static_cast<size_t>(size) : size_t{1} << 16));
+  // until EOF, growing past it if needed, never beyond max_bytes. One byte more than the
+  // hint, so that a file of the size it reports is read without growing the buffer (the
+  // doubling would copy the whole file into a mapping twice its size).
+  LargeVector<char> data(
+      std::min(max_bytes, size > 0 ? static_cast<size_t>(size) + 1 : size_t{1} << 16));
   size_t used = 0;
   for (;;) {
     if (used == data.size()) {

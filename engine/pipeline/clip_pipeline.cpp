@@ -43,16 +43,20 @@ Status for_frame_blocks(long long frames, long long grain, Fn&& fn) {
   return {};
 }
 
-Result<Poses> parallel_poses(const Skeleton& skeleton, const Motion& motion, long long grain) {
+// `with_rotations` false: positions only (global_rotations stays empty).
+Result<Poses> parallel_poses(const Skeleton& skeleton, const Motion& motion, long long grain,
+                             bool with_rotations = true) {
   Poses poses;
   poses.num_joints = skeleton.num_joints();
   const auto j = static_cast<size_t>(skeleton.num_joints());
-  poses.global_rotations.resize(static_cast<size_t>(motion.num_frames()) * j);
-  poses.positions.resize(poses.global_rotations.size());
+  const size_t total = static_cast<size_t>(motion.num_frames()) * j;
+  if (with_rotations) poses.global_rotations.resize(total);
+  poses.positions.resize(total);
   Status st = for_frame_blocks(motion.num_frames(), grain, [&](FrameRange r) {
     const size_t o = static_cast<size_t>(r.first) * j, n = static_cast<size_t>(r.count) * j;
-    return forward_kinematics_batched(skeleton, motion, r, std::span<Quat>(poses.global_rotations).subspan(o, n),
-                                      std::span<Vec3>(poses.positions).subspan(o, n));
+    const std::span<Quat> rotations =
+        with_rotations ? std::span<Quat>(poses.global_rotations).subspan(o, n) : std::span<Quat>();
+    return forward_kinematics_batched(skeleton, motion, r, rotations, std::span<Vec3>(poses.positions).subspan(o, n));
   });
   if (!st.ok()) return st;
   return poses;
@@ -243,11 +247,6 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
   if (!st.ok()) return fail(std::move(st));
   out.seconds.transfer = seconds_since(t0);
 
-  t0 = Clock::now();
-  Result<Poses> unconstrained = parallel_poses(target, out.motion, grain);
-  if (!unconstrained.ok()) return fail(std::move(unconstrained).take_status());
-  out.seconds.target_fk = seconds_since(t0);
-
   // Constraints: explicit requests for this clip, then detected contacts.
   t0 = Clock::now();
   std::vector<Constraint> constraints;
@@ -293,6 +292,14 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
     for (Constraint& c : detected) constraints.push_back(std::move(c));
   }
   out.seconds.detect = seconds_since(t0);
+
+  // The target's global rotations serve the solve and its metrics only: without
+  // constraints only positions are computed (a long clip: 32 bytes per joint and frame
+  // less to write and first-touch).
+  t0 = Clock::now();
+  Result<Poses> unconstrained = parallel_poses(target, out.motion, grain, !constraints.empty());
+  if (!unconstrained.ok()) return fail(std::move(unconstrained).take_status());
+  out.seconds.target_fk = seconds_since(t0);
 
   std::vector<SolveReport> reports;
   Poses final_poses;

@@ -87,6 +87,21 @@ TEST(ForwardKinematics, SubRangeMatchesFullRange) {
       EXPECT_EQ(p[static_cast<size_t>(i * 12 + j)], all.position(5 + i, j));
 }
 
+// The pipeline asks for positions only when nothing will be solved: they must be the
+// same bits as with the rotations, and nothing is written for the rotations.
+TEST(ForwardKinematics, BatchedPositionsOnlyAreTheSameBits) {
+  const Skeleton s = test::make_random_skeleton(71, 31);
+  for (const bool translated : {false, true}) {
+    const Motion m = test::make_random_motion(s, 71, 13, translated);
+    const size_t n = 13 * 31;
+    std::vector<Quat> g(n);
+    std::vector<Vec3> with(n), without(n, Vec3::Constant(7.0));
+    ASSERT_TRUE(forward_kinematics_batched(s, m, {0, 13}, g, with).ok());
+    ASSERT_TRUE(forward_kinematics_batched(s, m, {0, 13}, {}, without).ok());
+    for (size_t i = 0; i < n; ++i) ASSERT_EQ(with[i], without[i]) << i;
+  }
+}
+
 TEST(ForwardKinematics, RejectsBadArguments) {
   const Skeleton s = test::make_random_skeleton(61, 5);
   const Motion m = test::make_random_motion(s, 61, 4);

@@ -30,7 +30,8 @@ Status forward_kinematics(const Skeleton& skeleton, const Motion& motion, FrameR
 Status forward_kinematics_batched(const Skeleton& skeleton, const Motion& motion, FrameRange range,
                                   std::span<Quat> out_global_rotations, std::span<Vec3> out_positions);
 
-// Global rotations and positions of a whole motion, frame-major [F * J].
+// Global rotations and positions of a whole motion, frame-major [F * J]. A producer that
+// needs positions only may leave global_rotations empty (the pipeline's target poses).
 struct Poses {
   int num_joints = 0;
   LargeVector<Quat> global_rotations;

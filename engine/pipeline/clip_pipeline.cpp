@@ -293,11 +293,11 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
   }
   out.seconds.detect = seconds_since(t0);
 
-  // The target's global rotations serve the solve and its metrics only: without
-  // constraints only positions are computed (a long clip: 32 bytes per joint and frame
-  // less to write and first-touch).
+  // Of the target's poses only positions are used (constraints, metrics, the archive):
+  // its global rotations are not computed (a long clip: 32 bytes per joint and frame less
+  // to write and first-touch).
   t0 = Clock::now();
-  Result<Poses> unconstrained = parallel_poses(target, out.motion, grain, !constraints.empty());
+  Result<Poses> unconstrained = parallel_poses(target, out.motion, grain, /*with_rotations=*/false);
   if (!unconstrained.ok()) return fail(std::move(unconstrained).take_status());
   out.seconds.target_fk = seconds_since(t0);
 
@@ -330,7 +330,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
     out.seconds.solve = seconds_since(t0);
 
     t0 = Clock::now();
-    Result<Poses> refined = parallel_poses(target, out.motion, grain);
+    Result<Poses> refined = parallel_poses(target, out.motion, grain, /*with_rotations=*/false);
     if (!refined.ok()) return fail(std::move(refined).take_status());
     ConstraintMetricsInput in;
     in.target = &target;

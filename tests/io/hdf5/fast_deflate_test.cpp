@@ -15,6 +15,8 @@
 #include <random>
 #include <thread>
 
+#include "engine/kinematics/fk.h"
+#include "io/bvh/bvh_reader.h"
 #include "io/hdf5/chunk_codec.h"
 #include "io/hdf5/fast_deflate.h"
 
@@ -297,6 +299,59 @@ TEST(FastDeflate, CompressesArchiveLikeChunksAboutAsWellAsLibdeflateLevel1) {
   ASSERT_GT(theirs, 0u);
   EXPECT_LT(static_cast<double>(ours), 1.03 * static_cast<double>(theirs))
       << ours << " vs " << theirs;
+}
+
+// Real motion: the chunks the writer makes of shipped clips (local rotations and positions,
+// 1024 frames each, float32, shuffled) must decode to the same floats, and level 1 must stay
+// within 3% of libdeflate level 1's size on them.
+TEST(FastDeflate, ShippedClipsChunksRoundTripAndCompressLikeLibdeflate) {
+  libdeflate_compressor* c = libdeflate_alloc_compressor(1);
+  ASSERT_NE(c, nullptr);
+  std::size_t ours_total = 0, theirs_total = 0;
+  for (const char* name : {"cmu_12_01_walk_cgspeed.bvh", "rokoko60_jesse_dance_yxz_100fps.bvh",
+                           "meta27_rom_5yr_old_5130f_long.bvh",
+                           "nonstd_cmu_asf_bassai_6116f_worldpos_noendsite.bvh"}) {
+    Result<BvhData> bvh = read_bvh(std::string(MOTIONMILL_SOURCE_DIR) + "/tests/data/bvh/" + name);
+    ASSERT_TRUE(bvh.ok()) << bvh.status().to_string();
+    const Poses poses = compute_poses(bvh->skeleton, bvh->motion);
+    const auto joints = static_cast<std::size_t>(bvh->skeleton.num_joints());
+    const long long frames = bvh->motion.num_frames();
+    for (long long first = 0; first < frames; first += 1024) {
+      const auto rows = static_cast<std::size_t>(std::min<long long>(1024, frames - first));
+      std::vector<float> rotations(1024 * joints * 4, 0.0f), positions(1024 * joints * 3, 0.0f);
+      for (std::size_t i = 0; i < rows * joints; ++i) {
+        const std::size_t k = static_cast<std::size_t>(first) * joints + i;
+        const Quat& q = bvh->motion.local_rotations[k];
+        const Vec3& x = poses.positions[k];
+        for (int d = 0; d < 4; ++d)
+          rotations[4 * i + static_cast<std::size_t>(d)] =
+              static_cast<float>(d == 0 ? q.w() : q.vec()[d - 1]);
+        for (int d = 0; d < 3; ++d)
+          positions[3 * i + static_cast<std::size_t>(d)] = static_cast<float>(x[d]);
+      }
+      for (const std::vector<float>* values : {&rotations, &positions}) {
+        const std::string what = std::string(name) + " frame " + std::to_string(first);
+        Result<std::vector<std::uint8_t>> z = h5::encode_f32_chunk(*values, 1);
+        ASSERT_TRUE(z.ok()) << z.status().to_string();
+        const std::size_t bytes = values->size() * 4;
+        Result<std::vector<std::uint8_t>> shuffled = h5::inflate_bytes(*z, bytes);
+        ASSERT_TRUE(shuffled.ok()) << what << ": " << shuffled.status().to_string();
+        std::vector<float> back(values->size());
+        h5::unshuffle_bytes(*shuffled, 4,
+                            std::span(reinterpret_cast<std::uint8_t*>(back.data()), bytes));
+        ASSERT_EQ(std::memcmp(back.data(), values->data(), bytes), 0) << what;
+        std::vector<std::uint8_t> out(libdeflate_zlib_compress_bound(c, bytes));
+        const std::size_t theirs =
+            libdeflate_zlib_compress(c, shuffled->data(), bytes, out.data(), out.size());
+        ASSERT_GT(theirs, 0u);
+        ours_total += z->size();
+        theirs_total += theirs;
+      }
+    }
+  }
+  libdeflate_free_compressor(c);
+  EXPECT_LT(static_cast<double>(ours_total), 1.03 * static_cast<double>(theirs_total))
+      << ours_total << " vs " << theirs_total;
 }
 
 }  // namespace

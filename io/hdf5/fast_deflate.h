@@ -1,19 +1,20 @@
 #pragma once
 // A fast, deterministic deflate encoder for the archive's compression level 1 (issue 7).
 //
-// Why our own: at level 1 the compressed job spent most of its time in deflate
-// (libdeflate level 1: ~110 MB/s per core on shuffled float chunks, against the ~500 MB/s
-// the rest of the job needs). ISA-L's igzip was fast enough but not deterministic inside
-// this program (issue 7 notes), and Debian 12 ships no zlib-ng. The output is a standard
-// zlib stream (RFC 1950/1951), which HDF5's deflate filter, zlib, libdeflate and h5py
-// inflate; only the encoder is ours.
+// Why our own: with libdeflate's level 1 (~110 MB/s per core on shuffled float chunks)
+// deflate was ~60% of a compressed job's time; this encoder is ~2.4x faster on archive
+// chunks for 0.6-1.5% more bytes. ISA-L's igzip was fast enough but not deterministic
+// inside this program (issue 7 notes), and Debian 12 ships no zlib-ng. The output is a
+// standard zlib stream (RFC 1950/1951), which HDF5's deflate filter, zlib, libdeflate and
+// h5py inflate; only the encoder is ours.
 //
-// How: one pass of greedy LZ77 matching (4-byte hash, one candidate per bucket, 32 KiB
-// window) that takes longer strides through data where it finds no matches (the random
-// low mantissa bytes of a shuffled float chunk), then one dynamic-Huffman block per
-// segment of the input (per shuffled byte plane: each has its own statistics), or a
-// stored block where that is smaller. The output depends only on the input and the
-// segment size: no state survives a call, nothing depends on threads or addresses.
+// How: one pass of greedy LZ77 matching (4-byte hash, one candidate per bucket, every
+// matched position inserted, 32 KiB window), then one dynamic-Huffman block per segment
+// of the input (per shuffled byte plane: each has its own statistics), or a stored block
+// where that is smaller. (Longer strides through unmatched bytes, as LZ4 takes, lost up to
+// 10% of the ratio on position chunks, where matches follow long random runs, and gained
+// no speed here.) The output depends only on the input and the segment size: no state
+// survives a call, nothing depends on threads or addresses.
 // Thread-safety: call from any thread; each thread keeps its own scratch (thread_local).
 
 #include <cstddef>

@@ -247,6 +247,14 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
   if (!st.ok()) return fail(std::move(st));
   out.seconds.transfer = seconds_since(t0);
 
+  // Of the target's poses only positions are used (constraints, metrics, the archive):
+  // its global rotations are not computed (a long clip: 32 bytes per joint and frame less
+  // to write and first-touch).
+  t0 = Clock::now();
+  Result<Poses> unconstrained = parallel_poses(target, out.motion, grain, /*with_rotations=*/false);
+  if (!unconstrained.ok()) return fail(std::move(unconstrained).take_status());
+  out.seconds.target_fk = seconds_since(t0);
+
   // Constraints: explicit requests for this clip, then detected contacts.
   t0 = Clock::now();
   std::vector<Constraint> constraints;
@@ -292,14 +300,6 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
     for (Constraint& c : detected) constraints.push_back(std::move(c));
   }
   out.seconds.detect = seconds_since(t0);
-
-  // Of the target's poses only positions are used (constraints, metrics, the archive):
-  // its global rotations are not computed (a long clip: 32 bytes per joint and frame less
-  // to write and first-touch).
-  t0 = Clock::now();
-  Result<Poses> unconstrained = parallel_poses(target, out.motion, grain, /*with_rotations=*/false);
-  if (!unconstrained.ok()) return fail(std::move(unconstrained).take_status());
-  out.seconds.target_fk = seconds_since(t0);
 
   std::vector<SolveReport> reports;
   Poses final_poses;

@@ -2,8 +2,6 @@
 
 #include <libdeflate.h>
 
-#include "io/hdf5/fast_deflate.h"
-
 #include <array>
 #include <bit>
 #include <cstddef>
@@ -11,6 +9,8 @@
 #include <limits>
 #include <memory>
 #include <string>
+
+#include "io/hdf5/fast_deflate.h"
 
 namespace motionmill::io::h5 {
 

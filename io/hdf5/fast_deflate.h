@@ -11,9 +11,10 @@
 // How: one pass of greedy LZ77 matching (4-byte hash, one candidate per bucket, every
 // matched position inserted, 32 KiB window), then one dynamic-Huffman block per segment
 // of the input (per shuffled byte plane: each has its own statistics), or a stored block
-// where that is smaller. (Longer strides through unmatched bytes, as LZ4 takes, lost up to
-// 10% of the ratio on position chunks, where matches follow long random runs, and gained
-// no speed here.) The output depends only on the input and the segment size: no state
+// where that is smaller. (Longer strides through unmatched bytes, as LZ4 takes, cost too
+// much ratio on position chunks, where matches follow long random runs: a stride growing
+// every 8 misses ran ~1.4x faster and lost 9% of the ratio; every 512 misses, 2% for no
+// measurable speed.) The output depends only on the input and the segment size: no state
 // survives a call, nothing depends on threads or addresses.
 // Thread-safety: call from any thread; each thread keeps its own scratch (thread_local).
 

@@ -26,12 +26,10 @@ target_link_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(bvh_fuzz PRIVATE motionmill_bvh_fuzzlib motionmill_warnings)
 
 # Level 1's deflate encoder alone (io/hdf5/fast_deflate.cpp), checked against zlib inflate;
-# libdeflate gives it Adler-32.
-find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
-find_library(LIBDEFLATE_LIBRARY NAMES deflate REQUIRED)
-find_library(ZLIB_LIBRARY NAMES z REQUIRED)
+# libdeflate gives it Adler-32 (LIBDEFLATE_* as io/CMakeLists.txt found them).
+find_package(ZLIB REQUIRED)
 add_executable(deflate_fuzz deflate_fuzz.cpp ${MOTIONMILL_SOURCE_ROOT}/io/hdf5/fast_deflate.cpp)
 target_include_directories(deflate_fuzz PRIVATE ${MOTIONMILL_SOURCE_ROOT} ${LIBDEFLATE_INCLUDE_DIR})
 target_compile_options(deflate_fuzz PRIVATE ${motionmill_fuzz_flags})
 target_link_options(deflate_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_libraries(deflate_fuzz PRIVATE ${LIBDEFLATE_LIBRARY} ${ZLIB_LIBRARY} motionmill_arch motionmill_warnings)
+target_link_libraries(deflate_fuzz PRIVATE ${LIBDEFLATE_LIBRARY} ZLIB::ZLIB motionmill_arch motionmill_warnings)

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer target for the BVH reader and runs it for SECONDS (default 60) with a
 # seed corpus made from tests/data/bvh (valid fixtures and the invalid/ cases); then the
-# target for level 1's deflate encoder for half as long (seeds: the same fixtures, which
-# have runs and repeats, and an empty corpus entry).
+# target for level 1's deflate encoder for half as long (seeds: the same fixtures, whose
+# text has runs and repeats).
 # Exit status: 0 = no crash found; non-zero = libFuzzer found a crash (the reproducer is
 # written to the build directory as crash-*; add it to tests/data/bvh/invalid/ or a unit test).
 # Usage: tests/fuzz/run_fuzz.sh [SECONDS] [BUILD_DIR]

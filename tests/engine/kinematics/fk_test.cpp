@@ -87,8 +87,8 @@ TEST(ForwardKinematics, SubRangeMatchesFullRange) {
       EXPECT_EQ(p[static_cast<size_t>(i * 12 + j)], all.position(5 + i, j));
 }
 
-// The pipeline asks for positions only when nothing will be solved: they must be the
-// same bits as with the rotations, and nothing is written for the rotations.
+// The pipeline asks the target's FK for positions only: they must be the same bits as
+// when the rotations are computed too.
 TEST(ForwardKinematics, BatchedPositionsOnlyAreTheSameBits) {
   const Skeleton s = test::make_random_skeleton(71, 31);
   for (const bool translated : {false, true}) {

@@ -59,7 +59,6 @@ RetargetMetrics measure_retarget(const RetargetPlan& plan, const Poses& referenc
       reference_poses.num_joints != num_ref ||
       target_poses.positions.size() != static_cast<size_t>(num_frames * num_tgt) ||
       reference_poses.positions.size() != static_cast<size_t>(num_frames * num_ref) ||
-      reference_poses.global_rotations.size() != static_cast<size_t>(num_frames * num_ref) ||
       plan.mapping.reference_of_target.size() != static_cast<size_t>(num_tgt))
     return out;
 

@@ -36,7 +36,8 @@ RetargetMetrics measure_retarget(const RetargetPlan& plan, const Poses& referenc
 
 // The same with the clip's ground already estimated (estimate_ground(plan, reference,
 // reference_poses), as transfer used it): the pipeline passes it instead of a second pass
-// over the reference poses. Same result as the overload above, bit for bit.
+// over the reference poses. Same result as the overload above, bit for bit. It reads the
+// reference's positions only: its global rotations may already be released (empty).
 RetargetMetrics measure_retarget(const RetargetPlan& plan, const Poses& reference_poses, const Motion& target,
                                  const Poses& target_poses, const ClipGround& ground);
 

@@ -21,7 +21,9 @@ Status check_reference(const RetargetPlan& plan, const Motion& reference, const 
   if (reference.num_joints != num_ref)
     return invalid("reference motion has " + std::to_string(reference.num_joints) + " joints, skeleton \"" +
                    plan.reference->name() + "\" has " + std::to_string(num_ref));
-  if (reference.local_rotations.size() != need)
+  // bone_direction reads the reference's rotations from its poses only: they may be gone.
+  const bool rotations_read = plan.options.rest_alignment != RestAlignment::kBoneDirection;
+  if (reference.local_rotations.size() != need && (rotations_read || !reference.local_rotations.empty()))
     return invalid("reference motion: " + std::to_string(reference.local_rotations.size()) +
                    " rotations, need " + std::to_string(need) + " (frames x joints)");
   if (poses.num_joints != num_ref || poses.positions.size() != need || poses.global_rotations.size() != need)

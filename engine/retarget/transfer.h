@@ -56,6 +56,8 @@ ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, co
 // sizes do not match plan.reference, an out_target not sized for the whole clip on
 // plan.target (frames, joints, rotations), an out_target without joint_translations when
 // a non-root target joint is translated (use make_target_motion), a range outside the clip.
+// With bone_direction alignment the reference's local rotations are not read (its poses
+// carry them): they may be empty, released once reference_poses are computed.
 Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& reference_poses,
                 const ClipGround& ground, FrameRange range, Motion& out_target);
 

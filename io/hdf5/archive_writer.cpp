@@ -88,12 +88,30 @@ H5Handle file_access_plist() {
 }
 
 // Sized once and written by index (a push_back loop does not vectorise).
-LargeVector<float> to_floats(std::span<const Vec3> values) {
-  LargeVector<float> out(values.size() * 3);
-  for (size_t i = 0; i < values.size(); ++i) {
-    for (int k = 0; k < 3; ++k) out[3 * i + static_cast<size_t>(k)] = static_cast<float>(values[i][k]);
-  }
-  return out;
+// Rows of a [frames x per_row] array of vectors as float32 x, y, z (one chunk at a time).
+h5::RowFill vec3_rows(std::span<const Vec3> values, size_t per_row) {
+  return [values, per_row](hsize_t first, hsize_t rows, float* out) {
+    const std::span<const Vec3> part =
+        values.subspan(static_cast<size_t>(first) * per_row, static_cast<size_t>(rows) * per_row);
+    for (size_t i = 0; i < part.size(); ++i)
+      for (int k = 0; k < 3; ++k) out[3 * i + static_cast<size_t>(k)] = static_cast<float>(part[i][k]);
+  };
+}
+
+// Rows of a [frames x joints] array of quaternions as float32 w, x, y, z (Eigen keeps
+// x, y, z, w in memory; the archive layout is w, x, y, z).
+h5::RowFill quat_rows(std::span<const Quat> values, size_t per_row) {
+  return [values, per_row](hsize_t first, hsize_t rows, float* out) {
+    const std::span<const Quat> part =
+        values.subspan(static_cast<size_t>(first) * per_row, static_cast<size_t>(rows) * per_row);
+    for (size_t i = 0; i < part.size(); ++i) {
+      const Quat& q = part[i];
+      out[4 * i] = static_cast<float>(q.w());
+      out[4 * i + 1] = static_cast<float>(q.x());
+      out[4 * i + 2] = static_cast<float>(q.y());
+      out[4 * i + 3] = static_cast<float>(q.z());
+    }
+  };
 }
 
 std::string join_joints(const std::vector<std::string>& joints) {
@@ -393,29 +411,21 @@ Status ArchiveWriter::write_clip_contents(hid_t g, const ClipRecord& clip, const
   MOTIONMILL_RETURN_IF_ERROR(h5::write_attr_string(g, "quaternion_layout", schema::kQuaternionLayout, where));
   MOTIONMILL_RETURN_IF_ERROR(h5::write_attr_string(g, "config_hash", config_hash, where));
 
-  const LargeVector<float> root = to_floats(motion.root_translations);
   const hsize_t root_dims[2] = {frames, 3};
-  MOTIONMILL_RETURN_IF_ERROR(
-      h5::write_f32(g, "root_translation", root_dims, root.data(), level, where.child("root_translation")));
+  MOTIONMILL_RETURN_IF_ERROR(h5::write_f32_rows(g, "root_translation", root_dims,
+                                                vec3_rows(motion.root_translations, 1), level,
+                                                where.child("root_translation")));
 
-  // Eigen keeps (x, y, z, w) in memory; the archive layout is w, x, y, z.
-  LargeVector<float> rotations(motion.local_rotations.size() * 4);
-  for (size_t i = 0; i < motion.local_rotations.size(); ++i) {
-    const Quat& q = motion.local_rotations[i];
-    rotations[4 * i] = static_cast<float>(q.w());
-    rotations[4 * i + 1] = static_cast<float>(q.x());
-    rotations[4 * i + 2] = static_cast<float>(q.y());
-    rotations[4 * i + 3] = static_cast<float>(q.z());
-  }
   const hsize_t rot_dims[3] = {frames, num_joints, 4};
-  MOTIONMILL_RETURN_IF_ERROR(
-      h5::write_f32(g, "local_rotations", rot_dims, rotations.data(), level, where.child("local_rotations")));
+  MOTIONMILL_RETURN_IF_ERROR(h5::write_f32_rows(g, "local_rotations", rot_dims,
+                                                quat_rows(motion.local_rotations, num_joints), level,
+                                                where.child("local_rotations")));
 
   const hsize_t vec_dims[3] = {frames, num_joints, 3};
   if (motion.has_joint_translations()) {
-    const LargeVector<float> translations = to_floats(motion.joint_translations);
-    MOTIONMILL_RETURN_IF_ERROR(
-        h5::write_f32(g, "translations", vec_dims, translations.data(), level, where.child("translations")));
+    MOTIONMILL_RETURN_IF_ERROR(h5::write_f32_rows(g, "translations", vec_dims,
+                                                  vec3_rows(motion.joint_translations, num_joints), level,
+                                                  where.child("translations")));
     std::vector<std::uint8_t> animated = motion.translation_animated;
     if (animated.empty()) {
       // Not given: a joint is animated where any frame leaves its offset.
@@ -429,9 +439,8 @@ Status ArchiveWriter::write_clip_contents(hid_t g, const ClipRecord& clip, const
         h5::write_u8(g, "translation_animated", animated, where.child("translation_animated")));
   }
   if (!clip.positions.empty()) {
-    const LargeVector<float> positions = to_floats(clip.positions);
-    MOTIONMILL_RETURN_IF_ERROR(
-        h5::write_f32(g, "positions", vec_dims, positions.data(), level, where.child("positions")));
+    MOTIONMILL_RETURN_IF_ERROR(h5::write_f32_rows(g, "positions", vec_dims, vec3_rows(clip.positions, num_joints),
+                                                  level, where.child("positions")));
   }
 
   const h5::Where cwhere = where.child("constraints");

@@ -427,26 +427,29 @@ hsize_t chunk_rows(std::span<const hsize_t> dims, hsize_t count) {
 
 // The chunks of a frame-major float32 dataset of shape `dims` (chunk_rows rows each).
 struct ChunkGrid {
-  size_t count = 0;        // values in the dataset
+  hsize_t frames = 0;      // rows in the dataset
   hsize_t rows = 0;        // frames per chunk
+  size_t row_elems = 0;    // values per row
   size_t chunk_elems = 0;  // values per chunk
   size_t num_chunks = 0;
   explicit ChunkGrid(std::span<const hsize_t> dims) {
     hsize_t n = 1;
     for (const hsize_t d : dims) n *= d;
-    count = static_cast<size_t>(n);
+    frames = dims[0];
     rows = chunk_rows(dims, n);
-    chunk_elems = static_cast<size_t>(rows * (n / dims[0]));
+    row_elems = static_cast<size_t>(n / dims[0]);
+    chunk_elems = static_cast<size_t>(rows) * row_elems;
     num_chunks = static_cast<size_t>((dims[0] + rows - 1) / rows);
   }
-  // Chunk i's values: in place (a chunk of whole rows is contiguous), or for the edge chunk
-  // copied into `padded` with zeros after them (the fill value), as HDF5 stores edge chunks.
-  std::span<const float> values_of(size_t i, const float* values, std::vector<float>& padded) const {
-    const size_t begin = i * chunk_elems;
-    if (begin + chunk_elems <= count) return {values + begin, chunk_elems};
-    padded.assign(chunk_elems, 0.0f);
-    std::copy(values + begin, values + count, padded.begin());
-    return padded;
+  // Chunk i's values into `buffer` (chunk_elems): its rows from `fill`, and for the edge
+  // chunk zeros after them (the fill value), as HDF5 stores edge chunks.
+  std::span<const float> make(size_t i, const RowFill& fill, std::vector<float>& buffer) const {
+    buffer.resize(chunk_elems);
+    const hsize_t first = static_cast<hsize_t>(i) * rows;
+    const hsize_t count = std::min(rows, frames - first);
+    fill(first, count, buffer.data());
+    std::fill(buffer.begin() + static_cast<std::ptrdiff_t>(count * row_elems), buffer.end(), 0.0f);
+    return buffer;
   }
 };
 
@@ -454,7 +457,7 @@ struct ChunkGrid {
 // state), then each chunk handed to H5Dwrite_chunk on this thread with filter mask 0 (all
 // filters of the dataset applied), in chunk order. Batches bound the memory held by
 // compressed chunks to ~kBatch chunks; their buffers are reused from batch to batch.
-Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const float* values, int level,
+Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const RowFill& fill, int level,
                                const Where& where) {
   const ChunkGrid grid(dims);
   constexpr size_t kBatch = 64;
@@ -464,12 +467,12 @@ Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const fl
   for (size_t first = 0; first < grid.num_chunks; first += kBatch) {
     const size_t n = std::min(kBatch, grid.num_chunks - first);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1), [&](const tbb::blocked_range<size_t>& r) {
-      std::vector<float> padded;
+      thread_local std::vector<float> values;  // this thread's chunk, reused
       for (size_t i = r.begin(); i != r.end(); ++i) {
         // No exception may leave a tbb task (it would escape write_clip): out of memory
         // becomes this chunk's Status.
         try {
-          statuses[i] = encode_f32_chunk_into(grid.values_of(first + i, values, padded), level, encoded[i]);
+          statuses[i] = encode_f32_chunk_into(grid.make(first + i, fill, values), level, encoded[i]);
         } catch (const std::bad_alloc&) {
           statuses[i] = Status(ErrorCode::kInternal, "out of memory while compressing");
         }
@@ -490,12 +493,12 @@ Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const fl
 
 // Level 0: each chunk handed to H5Dwrite_chunk as it is. H5Dwrite would copy every chunk
 // through the chunk cache, zeroing it first (a third of a plain clip's write).
-Status write_raw_chunks(hid_t ds, std::span<const hsize_t> dims, const float* values, const Where& where) {
+Status write_raw_chunks(hid_t ds, std::span<const hsize_t> dims, const RowFill& fill, const Where& where) {
   const ChunkGrid grid(dims);
   std::vector<hsize_t> offset(dims.size(), 0);
-  std::vector<float> padded;
+  std::vector<float> buffer;
   for (size_t i = 0; i < grid.num_chunks; ++i) {
-    const std::span<const float> chunk = grid.values_of(i, values, padded);
+    const std::span<const float> chunk = grid.make(i, fill, buffer);
     offset[0] = static_cast<hsize_t>(i) * grid.rows;
     if (H5Dwrite_chunk(ds, H5P_DEFAULT, 0, offset.data(), chunk.size_bytes(), chunk.data()) < 0)
       return hdf5_error(where, "cannot write chunk " + std::to_string(i));
@@ -507,6 +510,16 @@ Status write_raw_chunks(hid_t ds, std::span<const hsize_t> dims, const float* va
 
 Status write_f32(hid_t loc, const std::string& name, std::span<const hsize_t> dims, const float* values,
                  int compression, const Where& where) {
+  hsize_t per_row = 1;
+  for (size_t d = 1; d < dims.size(); ++d) per_row *= dims[d];
+  const RowFill copy = [values, per_row](hsize_t first, hsize_t rows, float* out) {
+    std::copy_n(values + first * per_row, rows * per_row, out);
+  };
+  return write_f32_rows(loc, name, dims, copy, compression, where);
+}
+
+Status write_f32_rows(hid_t loc, const std::string& name, std::span<const hsize_t> dims, const RowFill& fill,
+                      int compression, const Where& where) {
   H5Handle space = simple_space(dims);
   if (!space) return hdf5_error(where, "cannot make a dataspace of shape " + shape_string(dims));
   H5Handle dcpl = untimed_create_plist(H5P_DATASET_CREATE);
@@ -530,11 +543,14 @@ Status write_f32(hid_t loc, const std::string& name, std::span<const hsize_t> di
               H5Kind::kDataset);
   if (!ds) return hdf5_error(where, "cannot create dataset");
   if (compression > 0 && !dims.empty() && count > 0) {
-    MOTIONMILL_RETURN_IF_ERROR(write_compressed_chunks(ds.get(), dims, values, compression, where));
+    MOTIONMILL_RETURN_IF_ERROR(write_compressed_chunks(ds.get(), dims, fill, compression, where));
   } else if (compression == 0 && !dims.empty() && count > 0) {
-    MOTIONMILL_RETURN_IF_ERROR(write_raw_chunks(ds.get(), dims, values, where));
-  } else if (count > 0 && H5Dwrite(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values) < 0) {
-    return hdf5_error(where, "cannot write dataset");
+    MOTIONMILL_RETURN_IF_ERROR(write_raw_chunks(ds.get(), dims, fill, where));
+  } else if (count > 0) {
+    std::vector<float> values(static_cast<size_t>(count));
+    fill(0, dims.empty() ? 1 : dims[0], values.data());
+    if (H5Dwrite(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+      return hdf5_error(where, "cannot write dataset");
   }
   if (ds.close() < 0) return hdf5_error(where, "cannot close dataset");
   return {};

@@ -17,6 +17,7 @@
 // Thread-safety: none (HDF5 serial build); one thread at a time.
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -106,6 +107,14 @@ Result<std::string> read_attr_as_text(hid_t obj, const std::string& name, const 
 // thread count. Only the HDF5 calls need the single writer thread.
 Status write_f32(hid_t loc, const std::string& name, std::span<const hsize_t> dims, const float* values,
                  int compression, const Where& where);
+// The same dataset with its values made one chunk at a time: fill(first, rows, out) writes
+// rows [first, first + rows) (rows x the values per row) to `out`. A clip's float32 copy
+// then never exists whole: each chunk is converted into a reused buffer while it is hot in
+// cache (a long clip's archive copy was 870 bytes a frame of fresh memory). `fill` may be
+// called on several threads at once (compression > 0), for each row exactly once.
+using RowFill = std::function<void(hsize_t first, hsize_t rows, float* out)>;
+Status write_f32_rows(hid_t loc, const std::string& name, std::span<const hsize_t> dims, const RowFill& fill,
+                      int compression, const Where& where);
 Status write_i32(hid_t loc, const std::string& name, std::span<const std::int32_t> values, const Where& where);
 Status write_u8(hid_t loc, const std::string& name, std::span<const std::uint8_t> values, const Where& where);
 Status write_strings(hid_t loc, const std::string& name, std::span<const std::string> values, const Where& where);

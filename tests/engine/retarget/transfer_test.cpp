@@ -248,6 +248,38 @@ TEST(Transfer, ShardedRangesEqualOneRangeBitForBit) {
   }
 }
 
+TEST(Transfer, BoneDirectionNeedsNoReferenceLocalRotations) {
+  // The pipeline releases them once the reference's poses exist: the same bits without
+  // them, on both paths (moving root: lanes; static root: per frame). The mode that copies
+  // them still needs them.
+  for (const bool static_root : {false, true}) {
+    SCOPED_TRACE(static_root ? "static root" : "moving root");
+    const Skeleton ref = make_humanoid(static_root);
+    ScaleSpec spec;
+    spec.entries = {{"legs", 1.2}};
+    const Skeleton target = *scale_skeleton(ref, nullptr, spec);
+    const Motion clip = make_humanoid_motion(ref, 3, 21);
+    const test::RetargetRun whole = run_retarget(ref, clip, target);
+    Motion released = clip;
+    LargeVector<Quat>().swap(released.local_rotations);
+    Motion out = make_target_motion(whole.plan, released);
+    const Status s = transfer(whole.plan, released, whole.reference_poses, whole.ground, {0, 21}, out);
+    ASSERT_TRUE(s.ok()) << s.to_string();
+    ASSERT_EQ(out.local_rotations.size(), whole.motion.local_rotations.size());
+    for (size_t i = 0; i < out.local_rotations.size(); ++i)
+      ASSERT_EQ(out.local_rotations[i].coeffs(), whole.motion.local_rotations[i].coeffs()) << i;
+    EXPECT_EQ(out.root_translations, whole.motion.root_translations);
+    EXPECT_EQ(out.joint_translations, whole.motion.joint_translations);
+
+    const test::RetargetRun copied =
+        run_retarget(ref, clip, target, with_root(RootMode::Kind::kLegRatio, RestAlignment::kNone));
+    Motion copied_out = make_target_motion(copied.plan, released);
+    EXPECT_FALSE(transfer(copied.plan, released, copied.reference_poses, copied.ground, {0, 21}, copied_out).ok());
+    released.local_rotations.resize(clip.local_rotations.size() - 1);  // not empty: still checked
+    EXPECT_FALSE(transfer(whole.plan, released, whole.reference_poses, whole.ground, {0, 21}, out).ok());
+  }
+}
+
 TEST(Transfer, RejectsMismatchedSizes) {
   const Skeleton ref = make_humanoid(true);
   const Motion clip = make_humanoid_motion(ref, 1, 10);

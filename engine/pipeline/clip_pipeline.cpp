@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 
 #include "engine/constraints/clip_constraints.h"
 #include "engine/kinematics/fk.h"
@@ -43,9 +44,11 @@ Status for_frame_blocks(long long frames, long long grain, Fn&& fn) {
   return {};
 }
 
-// `with_rotations` false: positions only (global_rotations stays empty).
+// `with_rotations` false: positions only (global_rotations stays empty). `after_block`, if
+// set, runs on each block's frames right after their FK (while they are in cache).
+using BlockHook = std::function<void(const Poses&, FrameRange)>;
 Result<Poses> parallel_poses(const Skeleton& skeleton, const Motion& motion, long long grain,
-                             bool with_rotations = true) {
+                             bool with_rotations = true, const BlockHook& after_block = {}) {
   Poses poses;
   poses.num_joints = skeleton.num_joints();
   const auto j = static_cast<size_t>(skeleton.num_joints());
@@ -56,7 +59,9 @@ Result<Poses> parallel_poses(const Skeleton& skeleton, const Motion& motion, lon
     const size_t o = static_cast<size_t>(r.first) * j, n = static_cast<size_t>(r.count) * j;
     const std::span<Quat> rotations =
         with_rotations ? std::span<Quat>(poses.global_rotations).subspan(o, n) : std::span<Quat>();
-    return forward_kinematics_batched(skeleton, motion, r, rotations, std::span<Vec3>(poses.positions).subspan(o, n));
+    Status fk = forward_kinematics_batched(skeleton, motion, r, rotations, std::span<Vec3>(poses.positions).subspan(o, n));
+    if (fk.ok() && after_block) after_block(poses, r);
+    return fk;
   });
   if (!st.ok()) return st;
   return poses;
@@ -222,11 +227,6 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
 
   MOTIONMILL_RETURN_IF_ERROR(validate_motion(clip.skeleton, clip.motion));
 
-  auto t0 = Clock::now();
-  Result<Poses> reference_poses = parallel_poses(clip.skeleton, clip.motion, grain);
-  if (!reference_poses.ok()) return fail(std::move(reference_poses).take_status());
-  out.seconds.reference_fk = seconds_since(t0);
-
   Result<const PlanEntry*> entry_or = plan_for(clip.skeleton, clip.motion);
   if (!entry_or.ok()) return fail(std::move(entry_or).take_status());
   const PlanEntry& entry = **entry_or;
@@ -236,6 +236,18 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
                                                    : (options_.source_rig ? &*options_.source_rig : nullptr);
   out.target = entry.target.get();
   out.skeleton_name = entry.target_name;
+
+  // The reference's poses, and each frame's lowest point for the ground estimate measured
+  // on each block as soon as it is computed (a separate pass read every pose back).
+  auto t0 = Clock::now();
+  std::vector<double> lowest(static_cast<size_t>(frames));
+  const BlockHook measure_lowest = [&](const Poses& poses, FrameRange r) {
+    frame_lowest_points(plan, poses, r, std::span<double>(lowest).subspan(static_cast<size_t>(r.first)));
+  };
+  Result<Poses> reference_poses = parallel_poses(clip.skeleton, clip.motion, grain, true, measure_lowest);
+  if (!reference_poses.ok()) return fail(std::move(reference_poses).take_status());
+  out.seconds.reference_fk = seconds_since(t0);
+
   // Memory of a long clip: its [frames x joints] arrays are released as soon as nothing
   // reads them, so that the next one reuses the mapping (LargeVector's cache) instead of
   // faulting in fresh pages. bone_direction reads the reference's rotations from its poses:
@@ -245,7 +257,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
 
   // Transfer.
   t0 = Clock::now();
-  const ClipGround ground = estimate_ground(plan, clip.motion, *reference_poses);
+  const ClipGround ground = ground_from_lowest(plan, *reference_poses, std::move(lowest));
   out.motion = make_target_motion(plan, clip.motion);
   Status st = for_frame_blocks(frames, grain, [&](FrameRange r) {
     return transfer(plan, clip.motion, *reference_poses, ground, r, out.motion);

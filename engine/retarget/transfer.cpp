@@ -135,37 +135,48 @@ void transfer_rotations_in_lanes(const Skeleton& tgt, const std::vector<JointInd
 
 }  // namespace
 
-ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, const Poses& poses) {
-  ClipGround ground;
+void frame_lowest_points(const RetargetPlan& plan, const Poses& poses, FrameRange range, std::span<double> lowest) {
   const Skeleton& ref = *plan.reference;
-  const long long num_frames = reference.num_frames();
   const int num_ref = ref.num_joints();
-  if (num_frames == 0 || num_ref == 0 || poses.positions.size() < static_cast<size_t>(num_frames * num_ref))
-    return ground;
-  const Quat& w = plan.world_from_reference;
   const int up = axis_index(plan.target->up_axis());
   // Height in the target world = one row of the world-from-reference rotation.
-  const Vec3 up_row = w.toRotationMatrix().row(up).transpose();
-  // Each frame's lowest point on its own (in parallel: a serial pass was a fifth of a long
-  // clip's transfer stage at 2 threads); the percentile below is the same at any thread count.
-  std::vector<double> lowest(static_cast<size_t>(num_frames));
-  tbb::parallel_for(tbb::blocked_range<long long>(0, num_frames, 4096), [&](const tbb::blocked_range<long long>& r) {
-    for (long long f = r.begin(); f != r.end(); ++f) {
-      double lo = INFINITY;
-      for (JointIndex j = 0; j < num_ref; ++j) {
-        const Vec3& x = poses.position(f, j);
-        lo = std::min(lo, up_row.dot(x));
-        if (const auto& es = ref.end_site(j)) lo = std::min(lo, up_row.dot(x + poses.global_rotation(f, j) * *es));
-      }
-      lowest[static_cast<size_t>(f)] = lo;
+  const Vec3 up_row = plan.world_from_reference.toRotationMatrix().row(up).transpose();
+  for (long long f = range.first; f < range.end(); ++f) {
+    double lo = INFINITY;
+    for (JointIndex j = 0; j < num_ref; ++j) {
+      const Vec3& x = poses.position(f, j);
+      lo = std::min(lo, up_row.dot(x));
+      if (const auto& es = ref.end_site(j)) lo = std::min(lo, up_row.dot(x + poses.global_rotation(f, j) * *es));
     }
-  });
+    lowest[static_cast<size_t>(f - range.first)] = lo;
+  }
+}
+
+ClipGround ground_from_lowest(const RetargetPlan& plan, const Poses& poses, std::vector<double> lowest) {
+  ClipGround ground;
+  const auto num_frames = static_cast<long long>(lowest.size());
+  if (num_frames == 0) return ground;
   // 2nd percentile: a few glitched frames (a foot through the floor) do not move the floor.
   const auto nth = static_cast<size_t>(std::floor(0.02 * static_cast<double>(num_frames - 1)));
   std::nth_element(lowest.begin(), lowest.begin() + static_cast<long>(nth), lowest.end());
   ground.reference_floor = lowest[nth];
-  ground.first_root = w * poses.position(0, pelvis_joint(ref));
+  ground.first_root = plan.world_from_reference * poses.position(0, pelvis_joint(*plan.reference));
   return ground;
+}
+
+ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, const Poses& poses) {
+  const long long num_frames = reference.num_frames();
+  const int num_ref = plan.reference->num_joints();
+  if (num_frames == 0 || num_ref == 0 || poses.positions.size() < static_cast<size_t>(num_frames * num_ref))
+    return {};
+  // Each frame's lowest point on its own (in parallel: a serial pass was a fifth of a long
+  // clip's transfer stage at 2 threads); the percentile is the same at any thread count.
+  std::vector<double> lowest(static_cast<size_t>(num_frames));
+  tbb::parallel_for(tbb::blocked_range<long long>(0, num_frames, 4096), [&](const tbb::blocked_range<long long>& r) {
+    const FrameRange range{r.begin(), r.end() - r.begin()};
+    frame_lowest_points(plan, poses, range, std::span<double>(lowest).subspan(static_cast<size_t>(r.begin())));
+  });
+  return ground_from_lowest(plan, poses, std::move(lowest));
 }
 
 RootMap make_root_map(const RetargetPlan& plan, const ClipGround& ground) {

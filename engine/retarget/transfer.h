@@ -52,6 +52,14 @@ RootMap make_root_map(const RetargetPlan& plan, const ClipGround& ground);
 // (transfer checks them).
 ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, const Poses& reference_poses);
 
+// estimate_ground in two steps, for a caller that makes the reference's poses one frame
+// block at a time and measures each block while it is in cache: frame_lowest_points writes
+// the lowest height of each frame of `range` to lowest[f - range.first]; ground_from_lowest
+// takes all frames' values. The same ClipGround as estimate_ground, bit for bit.
+void frame_lowest_points(const RetargetPlan& plan, const Poses& reference_poses, FrameRange range,
+                         std::span<double> lowest);
+ClipGround ground_from_lowest(const RetargetPlan& plan, const Poses& reference_poses, std::vector<double> lowest);
+
 // Rejects (kInvalidArgument): a plan without skeletons, a reference motion or poses whose
 // sizes do not match plan.reference, an out_target not sized for the whole clip on
 // plan.target (frames, joints, rotations), an out_target without joint_translations when

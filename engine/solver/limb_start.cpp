@@ -1,11 +1,11 @@
 #include "engine/solver/limb_start.h"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
 
+#include "engine/math/small_cholesky.h"
 #include "engine/math/so3.h"
 
 namespace motionmill {
@@ -210,12 +210,12 @@ int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, doub
     for (int retry = 0; retry < 30 && !accepted; ++retry) {
       Eigen::Matrix4d damped = hess;
       for (int i = 0; i < n; ++i) damped(i, i) += mu;
-      const Eigen::LDLT<Eigen::Matrix4d> ldlt(damped);
-      if (ldlt.info() != Eigen::Success || (ldlt.vectorD().array() <= 0).any()) {
+      Eigen::Matrix4d factor;
+      if (!cholesky_factor(damped, factor)) {  // not positive definite: damp more
         mu = std::max(1e-6, 4 * mu);
         continue;
       }
-      Eigen::Vector4d step = -ldlt.solve(g);
+      Eigen::Vector4d step = -cholesky_solve(factor, g);
       for (int i = n; i < 4; ++i) step[i] = 0;
       // At the minimum the predicted decrease is below the energy's rounding, and no trial
       // can be accepted (measured: 2 of every 5 trials were such, each retried with more
@@ -248,8 +248,9 @@ int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, doub
 // there grad P + C^T nu = 0 (C: the point rows' Jacobian in the local right perturbations
 // of hip, knee, end), so nu = -(C C^T)^-1 C grad P, the offset c = nu / (2 lambda w) per
 // term, and the pose moves by the least-norm delta with C delta = c (first order; the
-// offset is ~1e-5 of the leg). Weights > 0.
-void soft_offset(const LimbManifold& manifold, const LimbManifold::State& st, double lambda, double end_weight,
+// offset is ~1e-5 of the leg). Weights > 0. False (out untouched) when C C^T is not
+// positive definite even with its damping: a degenerate or non-finite limb.
+bool soft_offset(const LimbManifold& manifold, const LimbManifold::State& st, double lambda, double end_weight,
                  double tip_weight, Quat out[3]) {
   const LimbProjection& f = manifold.f;
   const Vec3 x_joint[3] = {f.hip_pos, manifold.knee_pos(st), f.end_target};
@@ -268,14 +269,18 @@ void soft_offset(const LimbManifold& manifold, const LimbManifold::State& st, do
     const Quat q = canonical((f.init[j].conjugate() * out[j]).normalized());
     grad.segment<3>(3 * j) = 8.0 * q.w() * q.vec();
   }
-  Eigen::Matrix<double, 6, 6> cct = c * c.transpose();
+  // lazyProduct: a 6 x 9 by 9 x 6 product is past Eigen's size for coefficient-based
+  // products, and its general GEMM (packing included) was slower than the plain loops.
+  Eigen::Matrix<double, 6, 6> cct = c.lazyProduct(c.transpose());
   const double damping = 1e-12 * cct.trace() / rows;  // the rigid foot makes one row redundant
   for (int i = 0; i < 6; ++i) cct(i, i) += i < rows ? damping : 1.0;
-  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(cct);
-  Eigen::Matrix<double, 6, 1> offset = -ldlt.solve(c * grad);  // nu
+  Eigen::Matrix<double, 6, 6> factor;
+  if (!cholesky_factor(cct, factor)) return false;  // a degenerate or non-finite limb
+  Eigen::Matrix<double, 6, 1> offset = -cholesky_solve(factor, Eigen::Matrix<double, 6, 1>(c * grad));  // nu
   for (int i = 0; i < rows; ++i) offset[i] /= 2.0 * lambda * (i < 3 ? end_weight : tip_weight);
-  const Eigen::Matrix<double, 9, 1> delta = c.transpose() * ldlt.solve(offset);
+  const Eigen::Matrix<double, 9, 1> delta = c.transpose() * cholesky_solve(factor, offset);
   for (int j = 0; j < cols / 3; ++j) out[j] = (out[j] * so3_exp(delta.segment<3>(3 * j))).normalized();
+  return true;
 }
 
 // The limb's fixed data from the frame's pose and terms; nullopt for a degenerate limb
@@ -333,7 +338,8 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
   Quat out[3] = {(f.parent_global.conjugate() * st.hip).normalized(), (st.hip.conjugate() * st.knee).normalized(),
                  f.has_tip ? Quat((st.knee.conjugate() * st.end).normalized()) : f.init[2]};
   // 3. Soft: the penalty minimum lies off the targets by the multipliers over 2 lambda weight.
-  if (lambda > 0 && end_weight > 0 && tip_weight > 0) soft_offset(manifold, st, lambda, end_weight, tip_weight, out);
+  if (lambda > 0 && end_weight > 0 && tip_weight > 0 && !soft_offset(manifold, st, lambda, end_weight, tip_weight, out))
+    return false;
 
   for (const Quat& q : out)
     if (!std::isfinite(q.w()) || !std::isfinite(q.x()) || !std::isfinite(q.y()) || !std::isfinite(q.z()))

@@ -1,0 +1,75 @@
+// The limb start's small SPD solves: against Eigen's LLT on random well- and ill-conditioned
+// systems, and the cases it must refuse (the caller damps more or gives up on them).
+
+#include "engine/math/small_cholesky.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+
+#include <limits>
+#include <random>
+
+namespace motionmill {
+namespace {
+
+// m m^T / N + smallest I with m's last column zero: eigenvalues from `smallest` (exactly,
+// once) to a few units.
+template <int N>
+Eigen::Matrix<double, N, N> random_spd(std::mt19937& rng, double smallest) {
+  std::normal_distribution<double> normal;
+  Eigen::Matrix<double, N, N> m = Eigen::Matrix<double, N, N>::Zero();
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j + 1 < N; ++j) m(i, j) = normal(rng);
+  return m * m.transpose() / N + smallest * Eigen::Matrix<double, N, N>::Identity();
+}
+
+template <int N>
+void expect_solves_like_llt(double smallest_eigenvalue, double tolerance) {
+  std::mt19937 rng(7 + N);
+  std::normal_distribution<double> normal;
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::Matrix<double, N, N> a = random_spd<N>(rng, smallest_eigenvalue);
+    a = 0.5 * (a + a.transpose()).eval();
+    Eigen::Matrix<double, N, 1> b;
+    for (int i = 0; i < N; ++i) b[i] = normal(rng);
+    Eigen::Matrix<double, N, N> l;
+    ASSERT_TRUE(cholesky_factor(a, l)) << trial;
+    for (int i = 0; i < N; ++i) EXPECT_GT(l(i, i), 0.0);
+    const Eigen::Matrix<double, N, 1> x = cholesky_solve(l, b);
+    const Eigen::Matrix<double, N, 1> reference = a.llt().solve(b);
+    EXPECT_LE((x - reference).norm(), tolerance * reference.norm()) << trial;
+    // The factor itself: l l^T = a on the lower triangle it was given.
+    const Eigen::Matrix<double, N, N> lower = l.template triangularView<Eigen::Lower>();
+    EXPECT_LE((lower * lower.transpose() - a).norm(), 1e-13 * a.norm()) << trial;
+  }
+}
+
+TEST(SmallCholesky, SolvesLikeEigensLlt) {
+  expect_solves_like_llt<4>(0.5, 1e-13);
+  expect_solves_like_llt<6>(0.5, 1e-13);
+  // Condition ~1e9, as the multiplier system with its redundant row damped: the same
+  // answer within what the conditioning allows.
+  expect_solves_like_llt<6>(1e-9, 1e-5);
+}
+
+TEST(SmallCholesky, RefusesWhatIsNotPositiveDefinite) {
+  Eigen::Matrix4d l;
+  Eigen::Matrix4d a = Eigen::Matrix4d::Identity();
+  a(2, 2) = -1e-3;  // indefinite
+  EXPECT_FALSE(cholesky_factor(a, l));
+  a(2, 2) = 0;  // singular
+  EXPECT_FALSE(cholesky_factor(a, l));
+  a = Eigen::Matrix4d::Identity();
+  a(1, 0) = a(0, 1) = 2.0;  // symmetric, eigenvalues 3 and -1
+  EXPECT_FALSE(cholesky_factor(a, l));
+  a = Eigen::Matrix4d::Identity();
+  a(3, 1) = a(1, 3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(cholesky_factor(a, l));
+  a = Eigen::Matrix4d::Identity();
+  a(0, 0) = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(cholesky_factor(a, l));
+}
+
+}  // namespace
+}  // namespace motionmill

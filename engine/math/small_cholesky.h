@@ -10,20 +10,22 @@
 
 namespace motionmill {
 
-// a = l l^T with l lower triangular (only a's lower triangle is read; l's upper triangle
-// is left as it was). False when a is not positive definite: a pivot <= 0 or not finite.
+// a = L L^T with L lower triangular: `l` gets L's strict lower triangle and, on its
+// diagonal, the reciprocals of L's diagonal (the substitutions then multiply: no division
+// on their dependency chains). Only a's lower triangle is read; l's upper triangle is left
+// as it was. False when a is not positive definite: a pivot <= 0 or not finite.
 template <int N>
 bool cholesky_factor(const Eigen::Matrix<double, N, N>& a, Eigen::Matrix<double, N, N>& l) {
   for (int j = 0; j < N; ++j) {
     double d = a(j, j);
     for (int k = 0; k < j; ++k) d -= l(j, k) * l(j, k);
     if (!(d > 0) || !std::isfinite(d)) return false;
-    const double ljj = std::sqrt(d);
-    l(j, j) = ljj;
+    const double inverse = 1.0 / std::sqrt(d);
+    l(j, j) = inverse;
     for (int i = j + 1; i < N; ++i) {
       double s = a(i, j);
       for (int k = 0; k < j; ++k) s -= l(i, k) * l(j, k);
-      l(i, j) = s / ljj;
+      l(i, j) = s * inverse;
     }
   }
   return true;
@@ -36,12 +38,12 @@ Eigen::Matrix<double, N, 1> cholesky_solve(const Eigen::Matrix<double, N, N>& l,
   for (int i = 0; i < N; ++i) {
     double s = b[i];
     for (int k = 0; k < i; ++k) s -= l(i, k) * x[k];
-    x[i] = s / l(i, i);
+    x[i] = s * l(i, i);
   }
   for (int i = N - 1; i >= 0; --i) {
     double s = x[i];
     for (int k = i + 1; k < N; ++k) s -= l(k, i) * x[k];
-    x[i] = s / l(i, i);
+    x[i] = s * l(i, i);
   }
   return x;
 }

@@ -39,8 +39,9 @@ void expect_solves_like_llt(double smallest_eigenvalue, double tolerance) {
     const Eigen::Matrix<double, N, 1> x = cholesky_solve(l, b);
     const Eigen::Matrix<double, N, 1> reference = a.llt().solve(b);
     EXPECT_LE((x - reference).norm(), tolerance * reference.norm()) << trial;
-    // The factor itself: l l^T = a on the lower triangle it was given.
-    const Eigen::Matrix<double, N, N> lower = l.template triangularView<Eigen::Lower>();
+    // The factor itself (its diagonal stored as reciprocals): L L^T = a.
+    Eigen::Matrix<double, N, N> lower = l.template triangularView<Eigen::StrictlyLower>();
+    for (int i = 0; i < N; ++i) lower(i, i) = 1.0 / l(i, i);
     EXPECT_LE((lower * lower.transpose() - a).norm(), 1e-13 * a.norm()) << trial;
   }
 }

@@ -223,28 +223,37 @@ TEST(Transfer, UpAxisChangeRotatesTheReferenceWorld) {
   }
 }
 
+Skeleton scaled(const Skeleton& ref, const std::string& part, double factor) {
+  ScaleSpec spec;
+  spec.entries = {{part, factor}};
+  return *scale_skeleton(ref, nullptr, spec);
+}
+
+// The same transferred motion, bit for bit (rotations canonical and unit).
+void expect_same_transfer(const Motion& got, const Motion& want) {
+  ASSERT_EQ(got.local_rotations.size(), want.local_rotations.size());
+  for (size_t i = 0; i < got.local_rotations.size(); ++i) {
+    ASSERT_EQ(got.local_rotations[i].coeffs(), want.local_rotations[i].coeffs()) << i;
+    ASSERT_GE(got.local_rotations[i].w(), 0.0) << i;
+    ASSERT_NEAR(got.local_rotations[i].squaredNorm(), 1.0, 1e-15) << i;
+  }
+  EXPECT_EQ(got.root_translations, want.root_translations);
+  EXPECT_EQ(got.joint_translations, want.joint_translations);
+}
+
 TEST(Transfer, ShardedRangesEqualOneRangeBitForBit) {
   // Moving root: the 8-frame lane path (ranges that start and end inside a lane block);
   // static root (a translated Hips): the per-frame path.
   for (const bool static_root : {false, true}) {
     SCOPED_TRACE(static_root ? "static root" : "moving root");
     const Skeleton ref = make_humanoid(static_root);
-    ScaleSpec spec;
-    spec.entries = {{"arms", 1.3}};
-    const Skeleton target = *scale_skeleton(ref, nullptr, spec);
+    const Skeleton target = scaled(ref, "arms", 1.3);
     const Motion clip = make_humanoid_motion(ref, 12, 37);
     const test::RetargetRun whole = run_retarget(ref, clip, target);
     Motion sharded = make_target_motion(whole.plan, clip);
     for (const FrameRange r : {FrameRange{20, 17}, FrameRange{0, 5}, FrameRange{5, 3}, FrameRange{8, 12}})
       ASSERT_TRUE(transfer(whole.plan, clip, whole.reference_poses, whole.ground, r, sharded).ok());
-    ASSERT_EQ(sharded.local_rotations.size(), whole.motion.local_rotations.size());
-    for (size_t i = 0; i < sharded.local_rotations.size(); ++i) {
-      ASSERT_EQ(sharded.local_rotations[i].coeffs(), whole.motion.local_rotations[i].coeffs()) << i;
-      ASSERT_GE(sharded.local_rotations[i].w(), 0.0) << i;
-      ASSERT_NEAR(sharded.local_rotations[i].squaredNorm(), 1.0, 1e-15) << i;
-    }
-    EXPECT_EQ(sharded.root_translations, whole.motion.root_translations);
-    EXPECT_EQ(sharded.joint_translations, whole.motion.joint_translations);
+    expect_same_transfer(sharded, whole.motion);
   }
 }
 
@@ -255,9 +264,7 @@ TEST(Transfer, BoneDirectionNeedsNoReferenceLocalRotations) {
   for (const bool static_root : {false, true}) {
     SCOPED_TRACE(static_root ? "static root" : "moving root");
     const Skeleton ref = make_humanoid(static_root);
-    ScaleSpec spec;
-    spec.entries = {{"legs", 1.2}};
-    const Skeleton target = *scale_skeleton(ref, nullptr, spec);
+    const Skeleton target = scaled(ref, "legs", 1.2);
     const Motion clip = make_humanoid_motion(ref, 3, 21);
     const test::RetargetRun whole = run_retarget(ref, clip, target);
     Motion released = clip;
@@ -265,11 +272,7 @@ TEST(Transfer, BoneDirectionNeedsNoReferenceLocalRotations) {
     Motion out = make_target_motion(whole.plan, released);
     const Status s = transfer(whole.plan, released, whole.reference_poses, whole.ground, {0, 21}, out);
     ASSERT_TRUE(s.ok()) << s.to_string();
-    ASSERT_EQ(out.local_rotations.size(), whole.motion.local_rotations.size());
-    for (size_t i = 0; i < out.local_rotations.size(); ++i)
-      ASSERT_EQ(out.local_rotations[i].coeffs(), whole.motion.local_rotations[i].coeffs()) << i;
-    EXPECT_EQ(out.root_translations, whole.motion.root_translations);
-    EXPECT_EQ(out.joint_translations, whole.motion.joint_translations);
+    expect_same_transfer(out, whole.motion);
 
     const test::RetargetRun copied =
         run_retarget(ref, clip, target, with_root(RootMode::Kind::kLegRatio, RestAlignment::kNone));

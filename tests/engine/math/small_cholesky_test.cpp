@@ -1,11 +1,9 @@
-// The limb start's small SPD solves: against Eigen's LLT on random well- and ill-conditioned
-// systems, and the cases it must refuse (the caller damps more or gives up on them).
+// The limb start's small SPD solves: residuals and the factor on random well- and
+// ill-conditioned systems, and the cases it must refuse (the caller damps more or gives up).
 
 #include "engine/math/small_cholesky.h"
 
 #include <gtest/gtest.h>
-
-#include <Eigen/Cholesky>
 
 #include <limits>
 #include <random>
@@ -24,8 +22,10 @@ Eigen::Matrix<double, N, N> random_spd(std::mt19937& rng, double smallest) {
   return m * m.transpose() / N + smallest * Eigen::Matrix<double, N, N>::Identity();
 }
 
+// Cholesky is backward stable: the residual of the solve is at rounding level relative to
+// |a| |x| whatever the conditioning (a wrong substitution leaves it at order |b|).
 template <int N>
-void expect_solves_like_llt(double smallest_eigenvalue, double tolerance) {
+void expect_solves(double smallest_eigenvalue) {
   std::mt19937 rng(7 + N);
   std::normal_distribution<double> normal;
   for (int trial = 0; trial < 200; ++trial) {
@@ -37,8 +37,7 @@ void expect_solves_like_llt(double smallest_eigenvalue, double tolerance) {
     ASSERT_TRUE(cholesky_factor(a, l)) << trial;
     for (int i = 0; i < N; ++i) EXPECT_GT(l(i, i), 0.0);
     const Eigen::Matrix<double, N, 1> x = cholesky_solve(l, b);
-    const Eigen::Matrix<double, N, 1> reference = a.llt().solve(b);
-    EXPECT_LE((x - reference).norm(), tolerance * reference.norm()) << trial;
+    EXPECT_LE((a * x - b).norm(), 1e-13 * a.norm() * x.norm()) << trial;
     // The factor itself (its diagonal stored as reciprocals): L L^T = a.
     Eigen::Matrix<double, N, N> lower = l.template triangularView<Eigen::StrictlyLower>();
     for (int i = 0; i < N; ++i) lower(i, i) = 1.0 / l(i, i);
@@ -46,12 +45,10 @@ void expect_solves_like_llt(double smallest_eigenvalue, double tolerance) {
   }
 }
 
-TEST(SmallCholesky, SolvesLikeEigensLlt) {
-  expect_solves_like_llt<4>(0.5, 1e-13);
-  expect_solves_like_llt<6>(0.5, 1e-13);
-  // Condition ~1e9, as the multiplier system with its redundant row damped: the same
-  // answer within what the conditioning allows.
-  expect_solves_like_llt<6>(1e-9, 1e-5);
+TEST(SmallCholesky, SolvesSymmetricPositiveDefiniteSystems) {
+  expect_solves<4>(0.5);
+  expect_solves<6>(0.5);
+  expect_solves<6>(1e-9);  // condition ~1e9, as the multiplier system with its redundant row damped
 }
 
 TEST(SmallCholesky, RefusesWhatIsNotPositiveDefinite) {

@@ -29,6 +29,8 @@ foreach(area engine io tools)
     endif()
     set(name ${area}_${module}_tests)
     add_executable(${name} ${sources})
+    # Four test files per compiler run: gtest and Eigen are parsed once for them.
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
     target_link_libraries(${name} PRIVATE motionmill_test_common GTest::gtest_main motionmill_warnings)
     add_dependencies(${name} motionmill)  # CLI end-to-end tests run the executable
     # tests/tools/scale/ (200k-frame clip, kill -9 + resume) is labelled slow: CI runs it

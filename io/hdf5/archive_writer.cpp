@@ -87,7 +87,6 @@ H5Handle file_access_plist() {
   return fapl;
 }
 
-// Sized once and written by index (a push_back loop does not vectorise).
 // Rows of a [frames x per_row] array of vectors as float32 x, y, z (one chunk at a time).
 h5::RowFill vec3_rows(std::span<const Vec3> values, size_t per_row) {
   return [values, per_row](hsize_t first, hsize_t rows, float* out) {

@@ -146,6 +146,25 @@ void add_point_hessian(const Skeleton& s, JointIndex joint, const Vec3& u, const
   }
 }
 
+// Forward kinematics of `joints` only (index order, so parents first; each joint's parent
+// either listed or already posed), with the root translation `t` and per-frame local
+// translations `local_t` (or the offsets when empty).
+void pose_joints(const Skeleton& s, std::span<const JointIndex> joints, std::span<const Quat> rot, const Vec3& t,
+                 std::span<const Vec3> local_t, std::span<Quat> global, std::span<Vec3> pos) {
+  const bool has_t = !local_t.empty();
+  for (JointIndex j : joints) {
+    const auto ju = static_cast<size_t>(j);
+    if (j == 0) {
+      global[0] = rot[0];
+      pos[0] = t;
+      continue;
+    }
+    const auto p = static_cast<size_t>(s.parent(j));
+    pos[ju] = pos[p] + global[p] * (has_t ? local_t[ju] : s.offset(j));
+    global[ju] = global[p] * rot[ju];
+  }
+}
+
 }  // namespace
 
 void point_hessian(const Skeleton& skeleton, JointIndex joint, const Vec3& u,
@@ -207,20 +226,7 @@ struct SolveFrameAccess {
 
   // Forward kinematics of the joints the iterations read (ws.moving_: the variables and
   // the constrained joints, parents first); every other joint is fixed during a solve.
-  void fk(std::span<const Quat> rot, const Vec3& t) {
-    const bool has_t = !local_t.empty();
-    for (JointIndex j : ws.moving_) {
-      const auto ju = static_cast<size_t>(j);
-      if (j == 0) {
-        ws.global_[0] = rot[0];
-        ws.pos_[0] = t;
-        continue;
-      }
-      const auto p = static_cast<size_t>(s.parent(j));
-      ws.pos_[ju] = ws.pos_[p] + ws.global_[p] * (has_t ? local_t[ju] : s.offset(j));
-      ws.global_[ju] = ws.global_[p] * rot[ju];
-    }
-  }
+  void fk(std::span<const Quat> rot, const Vec3& t) { pose_joints(s, ws.moving_, rot, t, local_t, ws.global_, ws.pos_); }
 
   // Cost at the pose last passed to fk(), with rotations `rot` and root `t`, including
   // the multiplier shift. Fills ws.e_ with raw rows.
@@ -637,9 +643,9 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
   ws.shift_.head(p.rows).setZero();
   ws.jac_.topLeftCorner(p.rows, p.num_vars).setZero();  // fill_rows writes the same blocks every step
 
-  // ws.global_ / ws.pos_ hold the FK of local_rotations (solve_frame runs it once per frame;
-  // every group leaves them so: its last FK is of its result, and no other group reads the
-  // joints it moves).
+  // ws.global_ / ws.pos_ hold the FK of local_rotations on the terms' paths to the root
+  // (solve_frame poses them once per frame; every group leaves them so: its last FK is of
+  // its result, and no other group reads the joints it moves).
   double cost = p.cost_at(ws.rot_cur_, p.t_cur, false);
   out_report.initial_cost = cost;
   out_report.final_cost = cost;
@@ -649,12 +655,17 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
     return;  // reported, input untouched
   }
   if (cost == 0 || p.num_vars == 0) return;
+  // Whether ws.global_ / ws.pos_ hold the FK of rot_cur_ (an evaluated trial that is
+  // rejected leaves them at the trial), so no FK is redone on a pose already posed.
+  bool posed_current = true;
   if (!start_rotations.empty()) {  // a warm start, taken only where it is better
     for (JointIndex k : ws.active_) ws.rot_trial_[static_cast<size_t>(k)] = start_rotations[static_cast<size_t>(k)];
     p.t_trial = p.t_cur;
     const double start_cost = p.eval_trial();
+    posed_current = false;
     if (std::isfinite(start_cost) && start_cost < cost) {
       p.accept_trial();
+      posed_current = true;
       cost = start_cost;
     }
   }
@@ -668,15 +679,18 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
   if (options.limb_start && options.method == SolverOptions::Method::kLevenbergMarquardt &&
       !options.solve_root_translation) {
     if (const std::optional<TwoBoneLimb> limb = find_two_bone_limb(skeleton, terms, ws.active_)) {
-      p.fk(ws.rot_cur_, p.t_cur);
+      if (!posed_current) p.fk(ws.rot_cur_, p.t_cur);
+      posed_current = true;
       for (JointIndex k : ws.active_) ws.rot_trial_[static_cast<size_t>(k)] = ws.rot_cur_[static_cast<size_t>(k)];
       if (limb_minimum(skeleton, *limb, terms, hard ? -1.0 : options.lambda, ws.rot_init_, ws.global_, ws.pos_,
                        ws.rot_trial_, limb_iterations)) {
         p.t_trial = p.t_cur;
-        const double limb_cost = p.eval_trial();
+        const double limb_cost = p.eval_trial();  // the shift is still 0: the unshifted cost
+        posed_current = false;
         if (std::isfinite(limb_cost) && limb_cost < cost) {
           limb_solved = hard ? p.max_residual() <= options.residual_tolerance : !p.one_sided_active();
           p.accept_trial();
+          posed_current = true;
           cost = limb_cost;
         }
       }
@@ -693,6 +707,7 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
                       ? p.inner_lm(cost, inner_converged)
                       : p.inner_gd(cost, inner_converged, alpha);
     p.fk(ws.rot_cur_, p.t_cur);
+    posed_current = true;
     p.cost_at(ws.rot_cur_, p.t_cur, false);  // refreshes e_ with the true residuals
     const double worst = p.max_residual();
     if (!hard) {
@@ -717,8 +732,10 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
     }
     cost = p.cost_at(ws.rot_cur_, p.t_cur, true);
   }
-  p.fk(ws.rot_cur_, p.t_cur);
-  const double final_cost = p.cost_at(ws.rot_cur_, p.t_cur, false);
+  // The loop ends on the FK of its result, and a solved limb on its accepted trial (whose
+  // cost and residuals, with no shift yet, are the final ones).
+  if (!posed_current) p.fk(ws.rot_cur_, p.t_cur);
+  const double final_cost = limb_solved ? cost : p.cost_at(ws.rot_cur_, p.t_cur, false);
   out_report.iterations = iterations + limb_iterations;
   out_report.converged = converged;
   out_report.final_cost = final_cost;
@@ -799,7 +816,18 @@ Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, c
   if (terms.empty()) return {};
   group_terms(skeleton, terms, options.solve_root_translation, ws.grouped_, ws.group_end_, ws.owner_,
               ws.leader_);
-  forward_kinematics_frame(skeleton, local_rotations, root_translation, local_translations, ws.global_, ws.pos_);
+  // The pose of the joints on the terms' paths to the root, the only ones any group reads
+  // (its variables, constrained joints and their parents); a third of a 31-joint body for
+  // two planted feet. ws.moving_ is each group's own list again below.
+  std::vector<char>& on_path = ws.moving_mark_;
+  std::fill(on_path.begin(), on_path.end(), 0);
+  for (const FrameTerm& t : terms)
+    for (JointIndex k = t.joint; k != kNoParent && on_path[static_cast<size_t>(k)] == 0; k = skeleton.parent(k))
+      on_path[static_cast<size_t>(k)] = 1;
+  ws.moving_.clear();
+  for (JointIndex k = 0; k < skeleton.num_joints(); ++k)
+    if (on_path[static_cast<size_t>(k)] != 0) ws.moving_.push_back(k);
+  pose_joints(skeleton, ws.moving_, local_rotations, root_translation, local_translations, ws.global_, ws.pos_);
   // Iterations of the slowest group (the groups would run side by side); costs summed.
   int begin = 0;
   for (const int end : ws.group_end_) {

@@ -66,7 +66,10 @@ bool file_exists(const std::string& path) {
 
 // Superblock and object headers of HDF5 1.8 (readable by every h5py/h5dump in use; dense
 // attribute storage, so a large job_config fits) and STRONG close, so closing the file
-// closes everything in it and the rename that follows sees a finished file.
+// closes everything in it and the rename that follows sees a finished file. A fixed 64 KiB
+// metadata cache: every clip is flushed when written, so a larger cache holds nothing a
+// later clip reads; it only grows the lists HDF5 walks per object (a contacts job's 148
+// constraint groups per clip wrote 8% faster than with 256 KiB, and half as fast with 16 MiB).
 H5Handle file_access_plist() {
   H5Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Kind::kPlist);
   if (!fapl) return fapl;
@@ -77,9 +80,9 @@ H5Handle file_access_plist() {
   mdc.version = H5AC__CURR_CACHE_CONFIG_VERSION;
   if (H5Pget_mdc_config(fapl.get(), &mdc) < 0) return H5Handle();
   mdc.set_initial_size = true;
-  mdc.initial_size = 256 * 1024;
-  mdc.max_size = 256 * 1024;
-  mdc.min_size = 128 * 1024;
+  mdc.initial_size = 64 * 1024;
+  mdc.max_size = 64 * 1024;
+  mdc.min_size = 32 * 1024;
   mdc.incr_mode = H5C_incr__off;
   mdc.flash_incr_mode = H5C_flash_incr__off;
   mdc.decr_mode = H5C_decr__off;

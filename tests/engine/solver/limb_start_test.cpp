@@ -236,6 +236,52 @@ TEST(LimbMinimum, HardSolveMatchesTheAugmentedLagrangian) {
   for (size_t k = 0; k < plain.size(); ++k) EXPECT_LT(angle_between(plain[k], with_limb[k]), 1e-4) << k;
 }
 
+// The report describes the pose returned, on every path through a planted leg: the limb's
+// answer taken directly (soft and hard), after a warm start that is rejected and after
+// one that is accepted (the solver skips the FK and cost of a pose it has already posed).
+// The other leg, on no term's path to the root, is never posed and must come back as it was.
+TEST(LimbMinimum, ReportIsThatOfTheReturnedPose) {
+  LegPose leg;
+  const Vec3 ankle_target = leg.pos[3] + Vec3(0.02, 0.2, 0.05);
+  const std::vector<FrameTerm> terms = {leg_term(point_term(3, ankle_target, 1000)),
+                                        leg_term(point_term(4, ankle_target + (leg.pos[4] - leg.pos[3]), 1000))};
+  SolverOptions soft, hard;
+  hard.mode = SolverOptions::Mode::kHard;
+  SolveWorkspace ws(leg.s, count_rows(terms));
+  std::vector<Quat> far = leg.rot;  // a warm start worse than the input
+  for (Quat& q : far) q = q * so3_exp(Vec3(0.7, -0.4, 0.3));
+  for (const SolverOptions& opt : {soft, hard}) {
+    std::vector<Quat> first = leg.rot;
+    Vec3 root(0, 1, 0);
+    SolveReport r0;
+    ASSERT_TRUE(solve_frame(leg.s, terms, opt, first, root, {}, ws, r0).ok());
+    const std::vector<Quat>* const starts[] = {nullptr, &far, &first};
+    for (const std::vector<Quat>* start : starts) {
+      std::vector<Quat> rot = leg.rot;
+      SolveReport r;
+      const std::span<const Quat> warm = start ? std::span<const Quat>(*start) : std::span<const Quat>();
+      ASSERT_TRUE(solve_frame(leg.s, terms, opt, rot, root, {}, ws, r, warm).ok());
+      const double objective = frame_objective(leg.s, terms, opt, leg.rot, root, rot, root, {});
+      EXPECT_NEAR(r.final_cost, objective, 1e-12 * objective);
+      std::vector<Quat> global(rot.size());
+      std::vector<Vec3> pos(rot.size());
+      forward_kinematics_frame(leg.s, rot, root, {}, global, pos);
+      const double worst = std::max((pos[3] - terms[0].target).norm(), (pos[4] - terms[1].target).norm());
+      EXPECT_NEAR(r.max_residual, worst, 1e-12);
+      for (const size_t k : {size_t{0}, size_t{5}, size_t{6}}) {
+        EXPECT_EQ(rot[k].coeffs(), leg.rot[k].coeffs()) << k;
+      }
+      if (opt.mode == SolverOptions::Mode::kHard) {
+        EXPECT_LE(r.max_residual, 1e-9);
+      }
+      if (start == &far) {  // rejected: the same bits as with no warm start
+        for (size_t k = 0; k < rot.size(); ++k) EXPECT_EQ(rot[k].coeffs(), first[k].coeffs()) << k;
+        EXPECT_EQ(r.final_cost, r0.final_cost);
+      }
+    }
+  }
+}
+
 TEST(LimbMinimum, OutOfReachLeavesThePoseAlone) {
   LegPose leg;
   const std::vector<FrameTerm> terms = {leg_term(point_term(3, leg.pos[1] + Vec3(0, -0.9, 0)))};  // leg 0.87 long

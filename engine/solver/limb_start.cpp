@@ -79,18 +79,22 @@ struct LimbManifold {
   int offsets(const State& st, Quat q[3]) const {
     q[0] = canonical((f.init[0].conjugate() * (f.parent_global.conjugate() * st.hip)).normalized());
     q[1] = canonical((f.init[1].conjugate() * (st.hip.conjugate() * st.knee)).normalized());
-    if (!f.has_tip) return 2;
+    if (!f.has_tip) {
+      q[2] = Quat::Identity();  // unused; set so that copies of q read no indeterminate value
+      return 2;
+    }
     q[2] = canonical((f.init[2].conjugate() * (st.knee.conjugate() * st.end)).normalized());
     return 3;
   }
-  double energy(const State& st) const {
-    Quat q[3];
+  // The energy at `st`; its offsets are left in `q` (the next derivatives() reuse them).
+  double energy(const State& st, Quat q[3]) const {
     const int joints = offsets(st, q);
     double e = 0;
     for (int j = 0; j < joints; ++j) e += 8.0 * q[j].vec().squaredNorm();
     return e;
   }
-  // dE/dtheta (g) and d2E/dtheta2 (h, 4 x 4, unused rows identity) at `st`.
+  // dE/dtheta (g) and d2E/dtheta2 (h, 4 x 4, unused rows identity) at `st`, whose
+  // offsets are `q`.
   // Gradient: with local right perturbations delta_j, dE/ddelta_j = 8 w_j v_j, and a world
   // angular velocity W of joint j's frame and W' of its parent's gives delta_j = G_j^-1 u_j,
   // u_j = W - W' (u_ji per unit of coordinate i, below); so g_i = sum_j T_j . u_ji with
@@ -102,9 +106,8 @@ struct LimbManifold {
   //                      + sum_j T_j . d u_jl / d theta_i,
   // the last from the thigh and shin axes turning with the swivel; then symmetrised (the
   // test checks it against forward differences of g).
-  void derivatives(const State& st, Eigen::Vector4d& g, Eigen::Matrix4d& h) const {
-    Quat q[3];
-    const int joints = offsets(st, q);
+  void derivatives(const State& st, const Quat q[3], Eigen::Vector4d& g, Eigen::Matrix4d& h) const {
+    const int joints = f.has_tip ? 3 : 2;
     const Vec3 knee = knee_pos(st);
     const Vec3 d1 = (knee - f.hip_pos).normalized(), d2 = (f.end_target - knee).normalized();
     const Vec3 tip_axis = f.has_tip ? Vec3((f.tip_target - f.end_target).normalized()) : Vec3::Zero();
@@ -195,15 +198,17 @@ namespace {
 // returns the iterations.
 // The prior's residuals are large (tens of degrees) and curved, so Gauss-Newton converges
 // only linearly, as the full solve does; Newton converges in 2-3 steps.
-int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, double cost) {
+int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, const Quat start_offsets[3],
+                     double cost) {
   const int n = manifold.num_params();
   Eigen::Vector4d g;
   Eigen::Matrix4d hess;
+  Quat q[3] = {start_offsets[0], start_offsets[1], start_offsets[2]}, trial_q[3];
   double mu = 0;
   int iterations = 0;
   for (int it = 0; it < 30; ++it) {
     ++iterations;
-    manifold.derivatives(st, g, hess);
+    manifold.derivatives(st, q, g, hess);
     if (g.head(n).lpNorm<Eigen::Infinity>() < 1e-13) break;
     bool accepted = false, at_minimum = false;
     double step_norm = 0;
@@ -226,11 +231,12 @@ int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, doub
         break;
       }
       const LimbManifold::State trial = manifold.move(st, step.data());
-      const double value = manifold.energy(trial);
+      const double value = manifold.energy(trial, trial_q);
       if (std::isfinite(value) && value < cost) {
         accepted = true;
         step_norm = step.lpNorm<Eigen::Infinity>();
         st = trial;
+        std::copy(trial_q, trial_q + 3, q);
         cost = value;
         mu *= 0.1;
         if (mu < 1e-9) mu = 0;
@@ -332,9 +338,10 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
   if (!f.project(start)) return false;  // out of reach
   const LimbManifold manifold{f, (f.end_target - f.hip_pos).normalized()};
   LimbManifold::State st{start[0], start[1], start[2]};
-  const double cost = manifold.energy(st);
+  Quat start_offsets[3];
+  const double cost = manifold.energy(st, start_offsets);
   if (!std::isfinite(cost)) return false;
-  out_iterations = minimise_on_limb(manifold, st, cost);
+  out_iterations = minimise_on_limb(manifold, st, start_offsets, cost);
   Quat out[3] = {(f.parent_global.conjugate() * st.hip).normalized(), (st.hip.conjugate() * st.knee).normalized(),
                  f.has_tip ? Quat((st.knee.conjugate() * st.end).normalized()) : f.init[2]};
   // 3. Soft: the penalty minimum lies off the targets by the multipliers over 2 lambda weight.
@@ -364,14 +371,19 @@ std::optional<LimbDerivatives> limb_derivatives_at_start(const Skeleton& s, cons
   const LimbManifold::State st{start[0], start[1], start[2]};
   LimbDerivatives out;
   out.params = manifold.num_params();
-  manifold.derivatives(st, out.gradient, out.hessian);
+  Quat q[3];
+  manifold.offsets(st, q);
+  manifold.derivatives(st, q, out.gradient, out.hessian);
   out.differenced = Eigen::Matrix4d::Identity();
   for (int i = 0; i < out.params; ++i) {
     double d[4] = {0, 0, 0, 0};
     d[i] = step;
     Eigen::Vector4d g;
     Eigen::Matrix4d unused;
-    manifold.derivatives(manifold.move(st, d), g, unused);
+    const LimbManifold::State moved = manifold.move(st, d);
+    Quat moved_q[3];
+    manifold.offsets(moved, moved_q);
+    manifold.derivatives(moved, moved_q, g, unused);
     for (int j = 0; j < out.params; ++j) out.differenced(j, i) = (g[j] - out.gradient[j]) / step;
   }
   return out;

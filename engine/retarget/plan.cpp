@@ -122,7 +122,12 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
   }
 
   if (options.root.kind == RootMode::Kind::kLegRatio) {
-    const double ref_leg = leg_length(reference), tgt_leg = leg_length(target);
+    // Each body measured on its own (so that there and back are reciprocal), both the same
+    // way: pelvis heights when both rest poses stand, else (a rest pose that lies along +X,
+    // as some exporters keep it) the legs' bone lengths.
+    const bool heights = rest_pose_stands(reference) && rest_pose_stands(target);
+    const double ref_leg = heights ? leg_length(reference) : leg_chain_length(reference);
+    const double tgt_leg = heights ? leg_length(target) : leg_chain_length(target);
     if (!(ref_leg > 0.0) || !(tgt_leg > 0.0) || !std::isfinite(ref_leg) || !std::isfinite(tgt_leg))
       return error(ErrorCode::kBadStructure, "root translation \"leg_ratio\": leg length of reference \"" +
                                                  reference.name() + "\" or target \"" + target.name() +

@@ -70,7 +70,9 @@ struct RetargetPlan {
   std::vector<std::uint8_t> target_translated;
   // [J_target] nearest mapped proper ancestor of each target joint (kNoParent: none).
   std::vector<JointIndex> target_mapped_ancestor;
-  double leg_ratio = 1;  // leg_length(target) / leg_length(reference)
+  // Target over reference leg: leg_length of each when both rest poses stand
+  // (rest_pose_stands), else leg_chain_length of each.
+  double leg_ratio = 1;
 };
 
 Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& target, JointMapping mapping,

@@ -48,17 +48,87 @@ double skeleton_size(const Skeleton& s) {
   return std::max({extent_along(pts, 0), extent_along(pts, 1), extent_along(pts, 2)});
 }
 
+// Two branches whose chains differ by more than this fraction are not a pair of legs (a
+// one-legged test rig pairs its leg with its spine otherwise).
+constexpr double kLegMismatch = 0.25;
+
+std::optional<std::array<JointIndex, 2>> leg_branches(const Skeleton& s) {
+  if (s.num_joints() == 0) return std::nullopt;
+  const std::span<const JointIndex> branches = s.children(pelvis_joint(s));
+  std::optional<std::array<JointIndex, 2>> best;
+  double best_mismatch = INFINITY;
+  for (size_t a = 0; a < branches.size(); ++a) {
+    for (size_t b = a + 1; b < branches.size(); ++b) {
+      const double la = s.offset(branches[a]).norm() + longest_chain(s, branches[a]);
+      const double lb = s.offset(branches[b]).norm() + longest_chain(s, branches[b]);
+      if (!(la > 0.0 && lb > 0.0)) continue;
+      const double mismatch = std::abs(la - lb) / std::max(la, lb);
+      if (mismatch <= kLegMismatch && mismatch < best_mismatch) {  // ties keep the first pair
+        best_mismatch = mismatch;
+        best = std::array<JointIndex, 2>{branches[a], branches[b]};
+      }
+    }
+  }
+  return best;
+}
+
+double leg_chain_length(const Skeleton& s) {
+  if (s.num_joints() == 0) return 0.0;
+  const std::optional<std::array<JointIndex, 2>> legs = leg_branches(s);
+  if (!legs) return longest_chain(s, pelvis_joint(s));
+  double sum = 0.0;
+  for (const JointIndex leg : *legs) sum += s.offset(leg).norm() + longest_chain(s, leg);
+  return 0.5 * sum;
+}
+
+Stance measure_stance(const Skeleton& s, std::span<const Vec3> positions, std::span<const Quat> global_rotations,
+                      const Vec3& up) {
+  Stance out;
+  if (s.num_joints() == 0) return out;
+  const auto n = static_cast<size_t>(s.num_joints());
+  // Per joint, the lowest height along `up` of the joint or its end site.
+  std::vector<double> low(n);
+  for (size_t j = 0; j < n; ++j) {
+    low[j] = positions[j].dot(up);
+    if (const auto& es = s.end_site(static_cast<JointIndex>(j)))
+      low[j] = std::min(low[j], (positions[j] + global_rotations[j] * *es).dot(up));
+  }
+  const JointIndex pelvis = pelvis_joint(s);
+  const double top = positions[static_cast<size_t>(pelvis)].dot(up);
+  out.height = top - *std::min_element(low.begin(), low.end());
+  const std::optional<std::array<JointIndex, 2>> legs = leg_branches(s);
+  if (!legs) {
+    out.standing = out.height > 0.0;
+    return out;
+  }
+  out.standing = true;
+  for (const JointIndex leg : *legs) {
+    double lowest = INFINITY;
+    for (JointIndex j = leg; j < s.num_joints(); ++j)
+      if (s.is_ancestor_or_self(leg, j)) lowest = std::min(lowest, low[static_cast<size_t>(j)]);
+    const double length = s.offset(leg).norm() + longest_chain(s, leg);
+    if (!(top - lowest >= 0.5 * length)) out.standing = false;
+  }
+  return out;
+}
+
+namespace {
+Stance rest_stance(const Skeleton& s) {
+  const std::vector<Vec3> rest = s.rest_positions();
+  const std::vector<Quat> identity(rest.size(), Quat::Identity());
+  return measure_stance(s, rest, identity, Vec3::Unit(axis_index(s.up_axis())));
+}
+}  // namespace
+
+bool rest_pose_stands(const Skeleton& s) {
+  if (s.num_joints() == 0) return false;
+  const Stance stance = rest_stance(s);
+  return stance.standing && stance.height > 1e-6 * std::max(1e-12, skeleton_size(s));
+}
+
 double leg_length(const Skeleton& s) {
   if (s.num_joints() == 0) return 0.0;
-  const int up = axis_index(s.up_axis());
-  const std::vector<Vec3> rest = s.rest_positions();
-  const std::vector<Vec3> pts = rest_points_with_end_sites(s);
-  const JointIndex pelvis = pelvis_joint(s);
-  double lowest = rest[static_cast<size_t>(pelvis)][up];
-  for (const Vec3& p : pts) lowest = std::min(lowest, p[up]);
-  const double h = rest[static_cast<size_t>(pelvis)][up] - lowest;
-  if (h > 1e-6 * std::max(1e-12, skeleton_size(s))) return h;
-  return longest_chain(s, pelvis);
+  return rest_pose_stands(s) ? rest_stance(s).height : leg_chain_length(s);
 }
 
 UpAxisGuess guess_up_axis(const Skeleton& s) {

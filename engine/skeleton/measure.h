@@ -2,6 +2,10 @@
 // Size measurements of a skeleton's rest pose, used to derive scale-free thresholds and
 // the root-translation scale between two bodies.
 
+#include <array>
+#include <optional>
+#include <span>
+
 #include "engine/skeleton/skeleton.h"
 
 namespace motionmill {
@@ -18,9 +22,36 @@ double skeleton_height(const Skeleton& skeleton);
 // Largest extent of the rest pose along any axis: a size that does not need the up axis.
 double skeleton_size(const Skeleton& skeleton);
 
-// Leg length: height of the pelvis above the lowest rest point along the up axis. When
-// the rest pose is not standing (that height is ~0) it falls back to the longest chain
-// of bone lengths below the pelvis.
+// The two legs: of the pelvis's child branches, the two whose longest chains (bone
+// lengths down to a tip, end sites included) are the most alike, as a body's left and
+// right legs are and its spine (with arms and head) is not; within 25% of each other.
+// nullopt when no two branches are such.
+std::optional<std::array<JointIndex, 2>> leg_branches(const Skeleton& skeleton);
+
+// Bone lengths from the pelvis down a leg's longest chain, the mean of the two legs; the
+// longest chain below the pelvis when there is no pair of legs. Independent of the pose.
+double leg_chain_length(const Skeleton& skeleton);
+
+// How a posed skeleton stands: `height`, the pelvis above the lowest joint or end site
+// along `up` (unit); `standing`, whether both legs reach down: the tip of each (its
+// deepest joint or end site) at least half the leg's length below the pelvis along `up`.
+// `positions` and `global_rotations` [J]: the pose (world); a skeleton without legs stands
+// when the pelvis is above its lowest point.
+struct Stance {
+  double height = 0.0;
+  bool standing = false;
+};
+Stance measure_stance(const Skeleton& skeleton, std::span<const Vec3> positions,
+                      std::span<const Quat> global_rotations, const Vec3& up);
+
+// Whether the rest pose stands along the skeleton's up axis (measure_stance) with the
+// pelvis measurably above its lowest point.
+bool rest_pose_stands(const Skeleton& skeleton);
+
+// Leg length of the rest pose: the pelvis's height above the lowest rest point along the
+// up axis when the rest pose stands (measure_stance), else leg_chain_length: many BVH
+// exporters keep a rest pose that lies along one axis (bones along +X) and put the
+// posture in the rotations.
 double leg_length(const Skeleton& skeleton);
 
 // Up axis guessed from the rest pose: the legs are the two longest, nearly parallel

@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include "engine/math/so3.h"
+#include "engine/skeleton/measure.h"
 #include "io/bvh/bvh_reader.h"
 #include "io/config/rig_file.h"
+#include "io/config/skeleton_file.h"
 #include "tests/engine/retarget/humanoid_fixture.h"
 #include "tests/engine/retarget/retarget_helpers.h"
 
@@ -141,6 +143,51 @@ TEST(BvhRetarget, CmuJumpingJacksThroughRigPresets) {
           << "frame " << f << " joint " << ad.joint_name(j);
   }
   EXPECT_GE(checked, 15);
+}
+
+// A target whose rest pose lies along +X (LAFAN1's layout, tests/data/skeletons, through
+// the lafan1 rig preset): its pelvis is 2 cm above its lowest rest point, so measuring the
+// leg by that height scaled the root by 0.27 instead of ~5.7 and walked the feet 84 cm
+// under the floor. The walk carried onto it keeps its feet where the reference's are
+// (scaled), and the ratio back is the inverse (each body is measured on its own).
+TEST(BvhRetarget, CmuWalkOntoARestPoseAlongXKeepsItsFeetOnTheFloor) {
+  const std::string dir = test::bvh_fixture_dir();
+  if (dir.empty()) GTEST_SKIP() << "no BVH fixtures (tests/data/bvh or $MOTIONMILL_BVH_DIR)";
+  Result<io::BvhData> walk = read_fixture(dir + "/cmu_12_01_walk_cgspeed.bvh");
+  Result<Rig> cmu_rig = io::load_rig(test::source_path("configs/rigs/cmu.toml"));
+  Result<Rig> lafan_rig = io::load_rig(test::source_path("configs/rigs/lafan1.toml"));
+  Result<Skeleton> lafan = io::load_skeleton(test::data_path("skeletons/lafan1_layout.toml"));
+  ASSERT_TRUE(walk.ok()) << walk.status().to_string();
+  ASSERT_TRUE(cmu_rig.ok()) << cmu_rig.status().to_string();
+  ASSERT_TRUE(lafan_rig.ok()) << lafan_rig.status().to_string();
+  ASSERT_TRUE(lafan.ok()) << lafan.status().to_string();
+  const Skeleton& cmu = walk->skeleton;
+  ASSERT_TRUE(rest_pose_stands(cmu));
+  ASSERT_FALSE(rest_pose_stands(*lafan));
+
+  const test::RetargetRun there = test::run_retarget(cmu, walk->motion, *lafan, {}, &*cmu_rig, &*lafan_rig);
+  EXPECT_EQ(there.plan.mapping.num_mapped(), 22);
+  EXPECT_NEAR(there.plan.leg_ratio, leg_chain_length(*lafan) / leg_chain_length(cmu), 1e-12);
+  EXPECT_LE(there.metrics.max_bone_length_error, 1e-12);
+  // The lowest point of each frame (a foot) above the floor: the target's where the
+  // reference's is, scaled, within 5% of the target's leg.
+  const int up = axis_index(lafan->up_axis());
+  const auto lowest = [up](const Poses& p, long long f) {
+    double low = INFINITY;
+    for (JointIndex j = 0; j < p.num_joints; ++j) low = std::min(low, p.position(f, j)[up]);
+    return low;
+  };
+  const double floor = there.ground.reference_floor, leg = leg_chain_length(*lafan);
+  double worst = 0;
+  for (long long f = 0; f < walk->motion.num_frames(); ++f) {
+    const double ref_feet = lowest(there.reference_poses, f) - floor, tgt_feet = lowest(there.poses, f) - floor;
+    worst = std::max(worst, std::abs(tgt_feet - there.plan.leg_ratio * ref_feet));
+  }
+  EXPECT_LE(worst, 0.05 * leg);
+  RecordProperty("feet_off_the_scaled_reference_over_leg", std::to_string(worst / leg));
+
+  const test::RetargetRun back = test::run_retarget(*lafan, there.motion, cmu, {}, &*lafan_rig, &*cmu_rig);
+  EXPECT_NEAR(there.plan.leg_ratio * back.plan.leg_ratio, 1.0, 1e-12);
 }
 
 }  // namespace

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 #include "engine/skeleton/measure.h"
 #include "tests/common/test_util.h"
 
@@ -59,6 +62,87 @@ TEST(Skeleton, MeasuresHeightLegLengthAndUpAxis) {
   EXPECT_TRUE(up.confident);
   EXPECT_EQ(up.axis, Axis::kY);
   EXPECT_EQ(up.sign, 1);
+}
+
+// A body whose rest pose lies along +X (every bone along its parent's +X, as LAFAN1's and
+// Rokoko's exports keep it): legs 0.1 + 0.45 + 0.42 + 0.15 long, spine with arms longer.
+SkeletonDesc lying_humanoid() {
+  SkeletonDesc d;
+  d.name = "lying";
+  d.joints = {
+      {"Hips", "", Vec3(0, 0.9, 0), {}},
+      {"LeftUpLeg", "Hips", Vec3(0, 0.02, 0.1), {}},
+      {"LeftLeg", "LeftUpLeg", Vec3(0.45, 0, 0), {}},
+      {"LeftFoot", "LeftLeg", Vec3(0.42, 0, 0), {}},
+      {"LeftToe", "LeftFoot", Vec3(0.15, 0, 0), {}},
+      {"RightUpLeg", "Hips", Vec3(0, 0.02, -0.1), {}},
+      {"RightLeg", "RightUpLeg", Vec3(0.45, 0, 0), {}},
+      {"RightFoot", "RightLeg", Vec3(0.42, 0, 0), {}},
+      {"RightToe", "RightFoot", Vec3(0.15, 0, 0), {}},
+      {"Spine", "Hips", Vec3(0.07, -0.025, 0), {}},
+      {"Neck", "Spine", Vec3(0.5, 0, 0), {}},
+      {"Head", "Neck", Vec3(0.12, 0, 0), {}},
+      {"LeftArm", "Neck", Vec3(0.1, 0, 0.2), {}},
+      {"LeftHand", "LeftArm", Vec3(0.6, 0, 0), {}},
+  };
+  return d;
+}
+
+TEST(Skeleton, FindsTheLegsAndTheirChainLength) {
+  Result<Skeleton> standing = build_skeleton(small_humanoid());
+  Result<Skeleton> lying = build_skeleton(lying_humanoid());
+  ASSERT_TRUE(standing.ok() && lying.ok());
+  const auto legs = leg_branches(*standing);
+  ASSERT_TRUE(legs.has_value());
+  EXPECT_EQ((*legs)[0], 1);  // LeftUpLeg
+  EXPECT_EQ((*legs)[1], 4);  // RightUpLeg
+  // 0.1 + 0.5 + 0.45 + |end site (0, -0.05, 0.1)|, the same on both sides.
+  EXPECT_NEAR(leg_chain_length(*standing), 1.05 + std::sqrt(0.0125), 1e-12);
+  // Lying: the spine branch (with the arm, 1.40 long) is not paired with a leg.
+  const auto lying_legs = leg_branches(*lying);
+  ASSERT_TRUE(lying_legs.has_value());
+  EXPECT_EQ((*lying_legs)[0], 1);
+  EXPECT_EQ((*lying_legs)[1], 5);
+  EXPECT_NEAR(leg_chain_length(*lying), std::sqrt(0.0104) + 1.02, 1e-12);
+  // One leg only: no pair (the leg, 0.8, and the spine, 1.5, differ by more than a quarter).
+  SkeletonDesc one;
+  one.joints = {{"Hips", "", Vec3(0, 1, 0), {}},
+                {"Spine", "Hips", Vec3(0, 1, 0), {}},
+                {"Head", "Spine", Vec3(0, 0.5, 0), {}},
+                {"Leg", "Hips", Vec3(0, -0.8, 0), {}}};
+  Result<Skeleton> one_leg = build_skeleton(one);
+  ASSERT_TRUE(one_leg.ok());
+  EXPECT_FALSE(leg_branches(*one_leg).has_value());
+}
+
+TEST(Skeleton, LegLengthOfARestPoseThatDoesNotStand) {
+  Result<Skeleton> standing = build_skeleton(small_humanoid());
+  Result<Skeleton> lying = build_skeleton(lying_humanoid());
+  ASSERT_TRUE(standing.ok() && lying.ok());
+  EXPECT_TRUE(rest_pose_stands(*standing));
+  EXPECT_NEAR(leg_length(*standing), 1.0, 1e-12);  // the pelvis height, as before
+  // Lying along +X, the pelvis is 0.025 above the lowest point (the spine's base); that is
+  // no leg length. The legs' bone lengths are.
+  EXPECT_FALSE(rest_pose_stands(*lying));
+  EXPECT_NEAR(leg_length(*lying), leg_chain_length(*lying), 1e-15);
+  // Posed upright (the legs turned down, the spine up: a quarter turn about z each), it
+  // stands, with the pelvis at the legs' vertical reach above the toes.
+  const Skeleton& s = *lying;
+  std::vector<Quat> global(static_cast<size_t>(s.num_joints()), Quat::Identity());
+  const Quat down(Eigen::AngleAxisd(-std::numbers::pi / 2, Vec3::UnitZ()));
+  const Quat up(Eigen::AngleAxisd(std::numbers::pi / 2, Vec3::UnitZ()));
+  for (JointIndex j = 1; j < s.num_joints(); ++j) global[static_cast<size_t>(j)] = j < 9 ? down : up;
+  std::vector<Vec3> pos(global.size());
+  pos[0] = s.offset(0);
+  for (JointIndex j = 1; j < s.num_joints(); ++j) {
+    const auto p = static_cast<size_t>(s.parent(j));
+    pos[static_cast<size_t>(j)] = pos[p] + global[p] * s.offset(j);
+  }
+  const Stance stance = measure_stance(s, pos, global, Vec3::UnitY());
+  EXPECT_TRUE(stance.standing);
+  EXPECT_NEAR(stance.height, 0.45 + 0.42 + 0.15 - 0.02, 1e-12);
+  // Upside down it does not.
+  EXPECT_FALSE(measure_stance(s, pos, global, -Vec3::UnitY()).standing);
 }
 
 TEST(Skeleton, GuessesZUp) {

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "io/config/skeleton_file.h"
 #include "tests/common/test_util.h"
 #include "tests/io/config/config_test_util.h"
 
@@ -40,6 +41,17 @@ std::vector<std::string> bvh_joint_names(const std::string& path) {
 // The real BVH fixtures (copies of shared/data/bvh, some with trimmed MOTION blocks).
 std::string shared_bvh(const std::string& file) { return test::data_path("bvh/" + file); }
 
+// Joint names of a fixture: a BVH file, or (.toml) a skeleton file of tests/data/skeletons,
+// the stand-in for a data set that cannot ship.
+std::vector<std::string> fixture_joint_names(const std::string& file) {
+  if (!file.ends_with(".toml")) return bvh_joint_names(shared_bvh(file));
+  Result<SkeletonDesc> desc = load_skeleton_file(test::data_path("skeletons/" + file));
+  if (!desc.ok()) return {};
+  std::vector<std::string> names;
+  for (const auto& j : desc->joints) names.push_back(j.name);
+  return names;
+}
+
 struct PresetCase {
   const char* preset;
   Axis up;
@@ -60,6 +72,7 @@ const std::vector<PresetCase>& preset_cases() {
       {"pybvh23", Axis::kY, {"edge_pybvh_test2_crlf_yxz_space_indent.bvh"}, true},
       {"pybvh60", Axis::kZ, {"edge_pybvh_test3_crlf_60j_fingers_mixed.bvh"}, true},
       {"cmu_asf19", Axis::kZ, {"nonstd_cmu_asf_bassai_6116f_worldpos_noendsite.bvh"}, true},
+      {"lafan1", Axis::kY, {"lafan1_layout.toml"}, true},
   };
   return cases;
 }
@@ -81,7 +94,7 @@ TEST(RigPresets, EveryPresetLoadsAndMapsJointsOfItsFixtures) {
       EXPECT_TRUE(joints.insert(joint).second) << "joint twice: " << joint;
     }
     for (const char* fixture : c.fixtures) {
-      const std::vector<std::string> names = bvh_joint_names(shared_bvh(fixture));
+      const std::vector<std::string> names = fixture_joint_names(fixture);
       ASSERT_FALSE(names.empty()) << fixture;
       const std::set<std::string> present(names.begin(), names.end());
       for (const auto& [key, joint] : rig->map)

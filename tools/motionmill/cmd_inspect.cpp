@@ -7,6 +7,7 @@
 #include "engine/math/euler.h"
 #include "engine/skeleton/measure.h"
 #include "io/bvh/bvh_reader.h"
+#include "io/bvh/bvh_up_axis.h"
 #include "io/hdf5/archive_summary.h"
 #include "tools/motionmill/commands.h"
 #include "tools/motionmill/run_support.h"
@@ -35,7 +36,9 @@ int inspect_bvh(const std::string& path) {
   }
   for (const std::string& w : bvh->warnings) std::cerr << w << "\n";
   const Skeleton& s = bvh->skeleton;
-  const UpAxisGuess up = guess_up_axis(s);
+  // The guess the reader made from posed frames (a rest pose that lies along +X says
+  // nothing about which way the motion stands).
+  const UpAxisGuess up = io::guess_clip_up_axis(s, bvh->motion);
   const char* axes = "xyz";
   size_t channels = 0;
   for (const auto& c : bvh->channels) channels += c.channels.size();
@@ -45,7 +48,12 @@ int inspect_bvh(const std::string& path) {
               bvh->frame_time, bvh->motion.fps, static_cast<double>(bvh->motion.num_frames()) * bvh->frame_time);
   std::printf("  up axis (guessed): %s%c%s\n", up.sign < 0 ? "-" : "+", axes[axis_index(up.axis)],
               up.confident ? "" : " (low confidence)");
-  std::printf("  height: %.6g, leg length: %.6g (file units)\n", skeleton_height(s), leg_length(s));
+  if (rest_pose_stands(s)) {
+    std::printf("  height: %.6g, leg length: %.6g (file units)\n", skeleton_height(s), leg_length(s));
+  } else {
+    std::printf("  rest pose does not stand along the up axis; leg length (bone lengths): %.6g (file units)\n",
+                leg_length(s));
+  }
   if (bvh->motion.has_joint_translations()) {
     std::printf("  per-frame translations on:");
     for (JointIndex j = 0; j < s.num_joints(); ++j)

@@ -87,6 +87,20 @@ TEST(CliInspect, EveryInvalidBvhIsExit2WithFileAndLine) {
   EXPECT_GE(checked, 30);
 }
 
+// rokoko60's rest pose lies along +X; its motion stands along +Y, which inspect reports
+// (the reader's guess from posed frames), with the legs' length, not the rest pose's 0.06.
+TEST(CliInspect, BvhWithARestPoseAlongXShowsTheAxisItsMotionStandsOn) {
+  const std::string path = data_path("bvh/rokoko60_jesse_dance_yxz_100fps.bvh");
+  const std::vector<std::string> args = {"inspect", path};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  EXPECT_NE(r.out.find("up axis (guessed): +y\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("rest pose does not stand"), std::string::npos) << r.out;
+  Result<io::BvhData> bvh = io::read_bvh(path);
+  ASSERT_TRUE(bvh.ok());
+  EXPECT_GT(leg_length(bvh->skeleton), 0.25 * skeleton_size(bvh->skeleton));
+}
+
 TEST(CliInspect, BvhShowsJointsFramesFpsAndUpAxis) {
   const std::string path = data_path("bvh/cmu_12_01_walk_cgspeed.bvh");
   Result<io::BvhData> bvh = io::read_bvh(path);

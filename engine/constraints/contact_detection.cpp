@@ -51,6 +51,29 @@ std::vector<double> speeds(const Poses& poses, long long frames, JointIndex r, d
   return v;
 }
 
+// The body height H the thresholds scale with: the rest pose's height when it stands;
+// else (a rest pose that lies along +X, as LAFAN1's and Rokoko's exports keep it: its extent
+// along up is a few centimetres) the median over up to 65 frames spread over the clip of
+// the posed body's extent along up.
+double body_height(const Skeleton& reference, const Poses& poses, long long frames, int up) {
+  if (rest_pose_stands(reference)) return skeleton_height(reference);
+  const long long samples = std::min<long long>(65, frames);
+  std::vector<double> extents;
+  for (long long s = 0; s < samples; ++s) {
+    const long long f = samples == 1 ? 0 : s * (frames - 1) / (samples - 1);
+    double lo = INFINITY, hi = -INFINITY;
+    for (JointIndex j = 0; j < poses.num_joints; ++j) {
+      lo = std::min(lo, poses.position(f, j)[up]);
+      hi = std::max(hi, poses.position(f, j)[up]);
+    }
+    if (hi >= lo) extents.push_back(hi - lo);
+  }
+  if (extents.empty()) return skeleton_height(reference);
+  const auto mid = extents.begin() + static_cast<std::ptrdiff_t>(extents.size() / 2);
+  std::nth_element(extents.begin(), mid, extents.end());
+  return *mid;
+}
+
 }  // namespace
 
 std::vector<Constraint> detect_contacts(const Skeleton& reference, const Poses& poses, double fps,
@@ -62,8 +85,8 @@ std::vector<Constraint> detect_contacts(const Skeleton& reference, const Poses& 
   if (jr == 0 || poses.num_joints != jr || !(fps > 0)) return out;
   const long long frames = static_cast<long long>(poses.positions.size()) / jr;
   if (frames == 0) return out;
-  const double height = std::max(skeleton_height(reference), 1e-12);
   const int up = axis_index(reference.up_axis());
+  const double height = std::max(body_height(reference, poses, frames, up), 1e-12);
   const double foot_height = opt.foot_height > 0 ? opt.foot_height : 0.04 * height;
   const double foot_speed = opt.foot_speed > 0 ? opt.foot_speed : 0.25 * height;
   const double pair_distance = opt.pair_distance > 0 ? opt.pair_distance : 0.07 * height;
@@ -131,6 +154,30 @@ std::vector<Constraint> detect_contacts(const Skeleton& reference, const Poses& 
 std::vector<JointIndex> guess_foot_joints(const Skeleton& s) {
   std::vector<JointIndex> out;
   if (s.num_joints() == 0) return out;
+  if (!rest_pose_stands(s)) {
+    const std::optional<std::array<JointIndex, 2>> legs = leg_branches(s);
+    if (!legs) return out;
+    for (const JointIndex leg : *legs) {
+      // Down the leg along its longest chain of bones, end sites included.
+      JointIndex j = leg;
+      while (!s.children(j).empty()) {
+        JointIndex next = s.children(j)[0];
+        double best = -1;
+        for (const JointIndex c : s.children(j)) {
+          const double reach = s.offset(c).norm() + longest_chain_below(s, c);
+          if (reach > best) {
+            best = reach;
+            next = c;
+          }
+        }
+        j = next;
+      }
+      out.push_back(j);
+      if (s.parent(j) != kNoParent && s.parent(j) != pelvis_joint(s)) out.push_back(s.parent(j));
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
   const int up = axis_index(s.up_axis());
   const std::vector<Vec3> rest = s.rest_positions();
   const std::vector<Vec3> pts = rest_points_with_end_sites(s);

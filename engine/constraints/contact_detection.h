@@ -12,7 +12,8 @@
 // Pairs: target joint pairs whose reference joints come closer than pair_distance (exit
 // at 1.25 pair_distance) for at least pair_min_frames give a touch (distance = the reference's,
 // meeting around the unconstrained midpoint).
-// Defaults (0 = derived) scale with the reference skeleton's height H:
+// Defaults (0 = derived) scale with the reference skeleton's height H (its rest pose's when
+// that stands, else the median extent along up of its posed frames):
 //   foot_height = 0.04 H, foot_speed = 0.25 H per second, pair_distance = 0.07 H,
 //   min_frames = max(2, round(0.1 s * fps)), pair_min_frames = max(2, round(0.04 s * fps)).
 // Unmapped joints (reference_of_target = kNoParent) are skipped. Output order: per foot
@@ -52,7 +53,9 @@ std::vector<Constraint> detect_contacts(const Skeleton& reference, const Poses& 
 
 // Fallback when no canonical foot names are known: for each child branch of the pelvis,
 // the lowest leaf (rest pose, along the skeleton's up axis) and its parent when that is
-// also within a quarter leg length of the ground. Index order.
+// also within a quarter leg length of the ground. A rest pose that does not stand
+// (rest_pose_stands) has no ground: there, of each leg (leg_branches), the leaf that ends
+// its longest chain and that leaf's parent. Index order.
 std::vector<JointIndex> guess_foot_joints(const Skeleton& skeleton);
 
 }  // namespace motionmill

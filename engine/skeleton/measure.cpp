@@ -31,13 +31,13 @@ double extent_along(const std::vector<Vec3>& pts, int axis) {
   return hi - lo;
 }
 
-// Longest sum of bone lengths from j down to any tip (end sites included).
-double longest_chain(const Skeleton& s, JointIndex j) {
+}  // namespace
+
+double longest_chain_below(const Skeleton& s, JointIndex j) {
   double best = s.end_site(j) ? s.end_site(j)->norm() : 0.0;
-  for (JointIndex c : s.children(j)) best = std::max(best, s.offset(c).norm() + longest_chain(s, c));
+  for (JointIndex c : s.children(j)) best = std::max(best, s.offset(c).norm() + longest_chain_below(s, c));
   return best;
 }
-}  // namespace
 
 double skeleton_height(const Skeleton& s) {
   return extent_along(rest_points_with_end_sites(s), axis_index(s.up_axis()));
@@ -59,8 +59,8 @@ std::optional<std::array<JointIndex, 2>> leg_branches(const Skeleton& s) {
   double best_mismatch = INFINITY;
   for (size_t a = 0; a < branches.size(); ++a) {
     for (size_t b = a + 1; b < branches.size(); ++b) {
-      const double la = s.offset(branches[a]).norm() + longest_chain(s, branches[a]);
-      const double lb = s.offset(branches[b]).norm() + longest_chain(s, branches[b]);
+      const double la = s.offset(branches[a]).norm() + longest_chain_below(s, branches[a]);
+      const double lb = s.offset(branches[b]).norm() + longest_chain_below(s, branches[b]);
       if (!(la > 0.0 && lb > 0.0)) continue;
       const double mismatch = std::abs(la - lb) / std::max(la, lb);
       if (mismatch <= kLegMismatch && mismatch < best_mismatch) {  // ties keep the first pair
@@ -75,9 +75,9 @@ std::optional<std::array<JointIndex, 2>> leg_branches(const Skeleton& s) {
 double leg_chain_length(const Skeleton& s) {
   if (s.num_joints() == 0) return 0.0;
   const std::optional<std::array<JointIndex, 2>> legs = leg_branches(s);
-  if (!legs) return longest_chain(s, pelvis_joint(s));
+  if (!legs) return longest_chain_below(s, pelvis_joint(s));
   double sum = 0.0;
-  for (const JointIndex leg : *legs) sum += s.offset(leg).norm() + longest_chain(s, leg);
+  for (const JointIndex leg : *legs) sum += s.offset(leg).norm() + longest_chain_below(s, leg);
   return 0.5 * sum;
 }
 
@@ -106,7 +106,7 @@ Stance measure_stance(const Skeleton& s, std::span<const Vec3> positions, std::s
     double lowest = INFINITY;
     for (JointIndex j = leg; j < s.num_joints(); ++j)
       if (s.is_ancestor_or_self(leg, j)) lowest = std::min(lowest, low[static_cast<size_t>(j)]);
-    const double length = s.offset(leg).norm() + longest_chain(s, leg);
+    const double length = s.offset(leg).norm() + longest_chain_below(s, leg);
     if (!(top - lowest >= 0.5 * length)) out.standing = false;
   }
   return out;

@@ -22,6 +22,9 @@ double skeleton_height(const Skeleton& skeleton);
 // Largest extent of the rest pose along any axis: a size that does not need the up axis.
 double skeleton_size(const Skeleton& skeleton);
 
+// Longest sum of bone lengths from joint j down to a tip (end sites included).
+double longest_chain_below(const Skeleton& skeleton, JointIndex j);
+
 // The two legs: of the pelvis's child branches, the two whose longest chains (bone
 // lengths down to a tip, end sites included) are the most alike, as a body's left and
 // right legs are and its spine (with arms and head) is not; within 25% of each other.

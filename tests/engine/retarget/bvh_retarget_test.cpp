@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "engine/constraints/contact_detection.h"
 #include "engine/math/so3.h"
 #include "engine/skeleton/measure.h"
 #include "io/bvh/bvh_reader.h"
@@ -188,6 +189,29 @@ TEST(BvhRetarget, CmuWalkOntoARestPoseAlongXKeepsItsFeetOnTheFloor) {
 
   const test::RetargetRun back = test::run_retarget(*lafan, there.motion, cmu, {}, &*lafan_rig, &*cmu_rig);
   EXPECT_NEAR(there.plan.leg_ratio * back.plan.leg_ratio, 1.0, 1e-12);
+
+  // Contact detection on the carried walk finds the walk's plants: its thresholds scale
+  // with the posed body (the lying rest pose is 5 cm tall along up), and the feet are found
+  // down the legs (the lying rest pose has no ground to look for them on).
+  const auto plants = [](const Skeleton& s, const Poses& poses, double fps) {
+    std::vector<JointIndex> identity(static_cast<size_t>(s.num_joints()));
+    for (JointIndex j = 0; j < s.num_joints(); ++j) identity[static_cast<size_t>(j)] = j;
+    const std::vector<JointIndex> feet = guess_foot_joints(s);
+    std::vector<Constraint> out;
+    for (const Constraint& c : detect_contacts(s, poses, fps, identity, s, feet, {}))
+      if (c.type == ConstraintType::kPlant) out.push_back(c);
+    return out;
+  };
+  std::vector<std::string> feet;
+  for (const JointIndex j : guess_foot_joints(*lafan)) feet.push_back(lafan->joint_name(j));
+  EXPECT_EQ(feet, (std::vector<std::string>{"LeftFoot", "LeftToe", "RightFoot", "RightToe"}));
+  const std::vector<Constraint> on_cmu = plants(cmu, there.reference_poses, walk->motion.fps);
+  const std::vector<Constraint> on_lafan = plants(*lafan, there.poses, walk->motion.fps);
+  ASSERT_GE(on_cmu.size(), 8u);
+  EXPECT_EQ(on_lafan.size(), on_cmu.size());
+  for (size_t i = 0; i < std::min(on_cmu.size(), on_lafan.size()); ++i) {  // the same steps, give or take frames
+    EXPECT_LE(std::max(on_cmu[i].first, on_lafan[i].first), std::min(on_cmu[i].last, on_lafan[i].last)) << i;
+  }
 }
 
 }  // namespace

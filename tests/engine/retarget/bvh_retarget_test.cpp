@@ -146,6 +146,48 @@ TEST(BvhRetarget, CmuJumpingJacksThroughRigPresets) {
   EXPECT_GE(checked, 15);
 }
 
+// Over the frames of a retarget, the largest distance between the target's lowest point
+// (a foot) above the floor and the reference's, scaled by the leg ratio.
+double feet_off_the_scaled_reference(const test::RetargetRun& run) {
+  const int up = axis_index(run.plan.target->up_axis());
+  const auto lowest = [up](const Poses& p, long long f) {
+    double low = INFINITY;
+    for (JointIndex j = 0; j < p.num_joints; ++j) low = std::min(low, p.position(f, j)[up]);
+    return low;
+  };
+  const double floor = run.ground.reference_floor;
+  double worst = 0;
+  for (long long f = 0; f < run.motion.num_frames(); ++f) {
+    const double ref_feet = lowest(run.reference_poses, f) - floor, tgt_feet = lowest(run.poses, f) - floor;
+    worst = std::max(worst, std::abs(tgt_feet - run.plan.leg_ratio * ref_feet));
+  }
+  return worst;
+}
+
+// A standing T-pose target with prefixed names (Mixamo's layout, tests/data/skeletons,
+// through the mixamo rig preset): every body joint pairs with the CMU walk's, the ratio is
+// the pelvis heights', and the feet stay where the reference's are, scaled.
+TEST(BvhRetarget, CmuWalkOntoAMixamoLayoutThroughItsPreset) {
+  const std::string dir = test::bvh_fixture_dir();
+  if (dir.empty()) GTEST_SKIP() << "no BVH fixtures (tests/data/bvh or $MOTIONMILL_BVH_DIR)";
+  Result<io::BvhData> walk = read_fixture(dir + "/cmu_12_01_walk_cgspeed.bvh");
+  Result<Rig> cmu_rig = io::load_rig(test::source_path("configs/rigs/cmu.toml"));
+  Result<Rig> mixamo_rig = io::load_rig(test::source_path("configs/rigs/mixamo.toml"));
+  Result<Skeleton> mixamo = io::load_skeleton(test::data_path("skeletons/mixamo_layout.toml"));
+  ASSERT_TRUE(walk.ok() && cmu_rig.ok() && mixamo_rig.ok());
+  ASSERT_TRUE(mixamo.ok()) << mixamo.status().to_string();
+  ASSERT_TRUE(rest_pose_stands(*mixamo));
+  const test::RetargetRun there = test::run_retarget(walk->skeleton, walk->motion, *mixamo, {}, &*cmu_rig, &*mixamo_rig);
+  // 22 body joints: the keys both presets have (CMU's fingers are rig-own keys).
+  EXPECT_EQ(there.plan.mapping.num_mapped(), 22);
+  EXPECT_NEAR(there.plan.leg_ratio, leg_length(*mixamo) / leg_length(walk->skeleton), 1e-12);
+  EXPECT_LE(there.metrics.max_bone_length_error, 1e-12);
+  // Within 15% of the leg: the layout's ankle sits higher above its toes than CMU's (8% of
+  // the leg against about 3%), which directions and a scaled root carry over as they are;
+  // plants and floor constraints are what put such feet down.
+  EXPECT_LE(feet_off_the_scaled_reference(there), 0.15 * leg_length(*mixamo));
+}
+
 // A target whose rest pose lies along +X (LAFAN1's layout, tests/data/skeletons, through
 // the lafan1 rig preset): its pelvis is 2 cm above its lowest rest point, so measuring the
 // leg by that height scaled the root by 0.27 instead of ~5.7 and walked the feet 84 cm
@@ -170,22 +212,9 @@ TEST(BvhRetarget, CmuWalkOntoARestPoseAlongXKeepsItsFeetOnTheFloor) {
   EXPECT_EQ(there.plan.mapping.num_mapped(), 22);
   EXPECT_NEAR(there.plan.leg_ratio, leg_chain_length(*lafan) / leg_chain_length(cmu), 1e-12);
   EXPECT_LE(there.metrics.max_bone_length_error, 1e-12);
-  // The lowest point of each frame (a foot) above the floor: the target's where the
-  // reference's is, scaled, within 5% of the target's leg.
-  const int up = axis_index(lafan->up_axis());
-  const auto lowest = [up](const Poses& p, long long f) {
-    double low = INFINITY;
-    for (JointIndex j = 0; j < p.num_joints; ++j) low = std::min(low, p.position(f, j)[up]);
-    return low;
-  };
-  const double floor = there.ground.reference_floor, leg = leg_chain_length(*lafan);
-  double worst = 0;
-  for (long long f = 0; f < walk->motion.num_frames(); ++f) {
-    const double ref_feet = lowest(there.reference_poses, f) - floor, tgt_feet = lowest(there.poses, f) - floor;
-    worst = std::max(worst, std::abs(tgt_feet - there.plan.leg_ratio * ref_feet));
-  }
-  EXPECT_LE(worst, 0.05 * leg);
-  RecordProperty("feet_off_the_scaled_reference_over_leg", std::to_string(worst / leg));
+  const double leg = leg_chain_length(*lafan), off = feet_off_the_scaled_reference(there);
+  EXPECT_LE(off, 0.05 * leg);
+  RecordProperty("feet_off_the_scaled_reference_over_leg", std::to_string(off / leg));
 
   const test::RetargetRun back = test::run_retarget(*lafan, there.motion, cmu, {}, &*lafan_rig, &*cmu_rig);
   EXPECT_NEAR(there.plan.leg_ratio * back.plan.leg_ratio, 1.0, 1e-12);

@@ -73,6 +73,7 @@ const std::vector<PresetCase>& preset_cases() {
       {"pybvh60", Axis::kZ, {"edge_pybvh_test3_crlf_60j_fingers_mixed.bvh"}, true},
       {"cmu_asf19", Axis::kZ, {"nonstd_cmu_asf_bassai_6116f_worldpos_noendsite.bvh"}, true},
       {"lafan1", Axis::kY, {"lafan1_layout.toml"}, true},
+      {"mixamo", Axis::kY, {"mixamo_layout.toml"}, false},  // tips (*4, *_End) unmapped
   };
   return cases;
 }

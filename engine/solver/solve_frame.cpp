@@ -226,7 +226,9 @@ struct SolveFrameAccess {
 
   // Forward kinematics of the joints the iterations read (ws.moving_: the variables and
   // the constrained joints, parents first); every other joint is fixed during a solve.
-  void fk(std::span<const Quat> rot, const Vec3& t) { pose_joints(s, ws.moving_, rot, t, local_t, ws.global_, ws.pos_); }
+  void fk(std::span<const Quat> rot, const Vec3& t) {
+    pose_joints(s, ws.moving_, rot, t, local_t, ws.global_, ws.pos_);
+  }
 
   // Cost at the pose last passed to fk(), with rotations `rot` and root `t`, including
   // the multiplier shift. Fills ws.e_ with raw rows.

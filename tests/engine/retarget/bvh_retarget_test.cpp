@@ -164,28 +164,53 @@ double feet_off_the_scaled_reference(const test::RetargetRun& run) {
   return worst;
 }
 
+// The CMU walk with its rig preset, and a layout skeleton file (tests/data/skeletons) with
+// its own; `ok` false (and a failure recorded) when any does not load.
+struct WalkAndLayout {
+  bool ok = false;
+  Skeleton layout;
+  Rig cmu_rig, layout_rig;
+  io::BvhData walk;
+};
+WalkAndLayout load_walk_and_layout(const std::string& dir, const std::string& preset, const std::string& layout) {
+  WalkAndLayout out;
+  Result<io::BvhData> walk = read_fixture(dir + "/cmu_12_01_walk_cgspeed.bvh");
+  Result<Rig> cmu_rig = io::load_rig(test::source_path("configs/rigs/cmu.toml"));
+  Result<Rig> layout_rig = io::load_rig(test::source_path("configs/rigs/" + preset + ".toml"));
+  Result<Skeleton> skeleton = io::load_skeleton(test::data_path("skeletons/" + layout + ".toml"));
+  for (const Status& st : {walk.status(), cmu_rig.status(), layout_rig.status(), skeleton.status()}) {
+    EXPECT_TRUE(st.ok()) << st.to_string();
+    if (!st.ok()) return out;
+  }
+  out.walk = std::move(walk).value();
+  out.cmu_rig = std::move(cmu_rig).value();
+  out.layout_rig = std::move(layout_rig).value();
+  out.layout = std::move(skeleton).value();
+  out.ok = true;
+  return out;
+}
+
 // A standing T-pose target with prefixed names (Mixamo's layout, tests/data/skeletons,
 // through the mixamo rig preset): every body joint pairs with the CMU walk's, the ratio is
 // the pelvis heights', and the feet stay where the reference's are, scaled.
 TEST(BvhRetarget, CmuWalkOntoAMixamoLayoutThroughItsPreset) {
   const std::string dir = test::bvh_fixture_dir();
   if (dir.empty()) GTEST_SKIP() << "no BVH fixtures (tests/data/bvh or $MOTIONMILL_BVH_DIR)";
-  Result<io::BvhData> walk = read_fixture(dir + "/cmu_12_01_walk_cgspeed.bvh");
-  Result<Rig> cmu_rig = io::load_rig(test::source_path("configs/rigs/cmu.toml"));
-  Result<Rig> mixamo_rig = io::load_rig(test::source_path("configs/rigs/mixamo.toml"));
-  Result<Skeleton> mixamo = io::load_skeleton(test::data_path("skeletons/mixamo_layout.toml"));
-  ASSERT_TRUE(walk.ok() && cmu_rig.ok() && mixamo_rig.ok());
-  ASSERT_TRUE(mixamo.ok()) << mixamo.status().to_string();
-  ASSERT_TRUE(rest_pose_stands(*mixamo));
-  const test::RetargetRun there = test::run_retarget(walk->skeleton, walk->motion, *mixamo, {}, &*cmu_rig, &*mixamo_rig);
+  const WalkAndLayout in = load_walk_and_layout(dir, "mixamo", "mixamo_layout");
+  ASSERT_TRUE(in.ok);
+  const Skeleton& mixamo = in.layout;
+  const io::BvhData& walk = in.walk;
+  ASSERT_TRUE(rest_pose_stands(mixamo));
+  const test::RetargetRun there =
+      test::run_retarget(walk.skeleton, walk.motion, mixamo, {}, &in.cmu_rig, &in.layout_rig);
   // 22 body joints: the keys both presets have (CMU's fingers are rig-own keys).
   EXPECT_EQ(there.plan.mapping.num_mapped(), 22);
-  EXPECT_NEAR(there.plan.leg_ratio, leg_length(*mixamo) / leg_length(walk->skeleton), 1e-12);
+  EXPECT_NEAR(there.plan.leg_ratio, leg_length(mixamo) / leg_length(walk.skeleton), 1e-12);
   EXPECT_LE(there.metrics.max_bone_length_error, 1e-12);
   // Within 15% of the leg: the layout's ankle sits higher above its toes than CMU's (8% of
   // the leg against about 3%), which directions and a scaled root carry over as they are;
   // plants and floor constraints are what put such feet down.
-  EXPECT_LE(feet_off_the_scaled_reference(there), 0.15 * leg_length(*mixamo));
+  EXPECT_LE(feet_off_the_scaled_reference(there), 0.15 * leg_length(mixamo));
 }
 
 // A target whose rest pose lies along +X (LAFAN1's layout, tests/data/skeletons, through
@@ -196,27 +221,23 @@ TEST(BvhRetarget, CmuWalkOntoAMixamoLayoutThroughItsPreset) {
 TEST(BvhRetarget, CmuWalkOntoARestPoseAlongXKeepsItsFeetOnTheFloor) {
   const std::string dir = test::bvh_fixture_dir();
   if (dir.empty()) GTEST_SKIP() << "no BVH fixtures (tests/data/bvh or $MOTIONMILL_BVH_DIR)";
-  Result<io::BvhData> walk = read_fixture(dir + "/cmu_12_01_walk_cgspeed.bvh");
-  Result<Rig> cmu_rig = io::load_rig(test::source_path("configs/rigs/cmu.toml"));
-  Result<Rig> lafan_rig = io::load_rig(test::source_path("configs/rigs/lafan1.toml"));
-  Result<Skeleton> lafan = io::load_skeleton(test::data_path("skeletons/lafan1_layout.toml"));
-  ASSERT_TRUE(walk.ok()) << walk.status().to_string();
-  ASSERT_TRUE(cmu_rig.ok()) << cmu_rig.status().to_string();
-  ASSERT_TRUE(lafan_rig.ok()) << lafan_rig.status().to_string();
-  ASSERT_TRUE(lafan.ok()) << lafan.status().to_string();
-  const Skeleton& cmu = walk->skeleton;
+  const WalkAndLayout in = load_walk_and_layout(dir, "lafan1", "lafan1_layout");
+  ASSERT_TRUE(in.ok);
+  const Skeleton& lafan = in.layout;
+  const io::BvhData& walk = in.walk;
+  const Skeleton& cmu = walk.skeleton;
   ASSERT_TRUE(rest_pose_stands(cmu));
-  ASSERT_FALSE(rest_pose_stands(*lafan));
+  ASSERT_FALSE(rest_pose_stands(lafan));
 
-  const test::RetargetRun there = test::run_retarget(cmu, walk->motion, *lafan, {}, &*cmu_rig, &*lafan_rig);
+  const test::RetargetRun there = test::run_retarget(cmu, walk.motion, lafan, {}, &in.cmu_rig, &in.layout_rig);
   EXPECT_EQ(there.plan.mapping.num_mapped(), 22);
-  EXPECT_NEAR(there.plan.leg_ratio, leg_chain_length(*lafan) / leg_chain_length(cmu), 1e-12);
+  EXPECT_NEAR(there.plan.leg_ratio, leg_chain_length(lafan) / leg_chain_length(cmu), 1e-12);
   EXPECT_LE(there.metrics.max_bone_length_error, 1e-12);
-  const double leg = leg_chain_length(*lafan), off = feet_off_the_scaled_reference(there);
+  const double leg = leg_chain_length(lafan), off = feet_off_the_scaled_reference(there);
   EXPECT_LE(off, 0.05 * leg);
   RecordProperty("feet_off_the_scaled_reference_over_leg", std::to_string(off / leg));
 
-  const test::RetargetRun back = test::run_retarget(*lafan, there.motion, cmu, {}, &*lafan_rig, &*cmu_rig);
+  const test::RetargetRun back = test::run_retarget(lafan, there.motion, cmu, {}, &in.layout_rig, &in.cmu_rig);
   EXPECT_NEAR(there.plan.leg_ratio * back.plan.leg_ratio, 1.0, 1e-12);
 
   // Contact detection on the carried walk finds the walk's plants: its thresholds scale
@@ -232,10 +253,10 @@ TEST(BvhRetarget, CmuWalkOntoARestPoseAlongXKeepsItsFeetOnTheFloor) {
     return out;
   };
   std::vector<std::string> feet;
-  for (const JointIndex j : guess_foot_joints(*lafan)) feet.push_back(lafan->joint_name(j));
+  for (const JointIndex j : guess_foot_joints(lafan)) feet.push_back(lafan.joint_name(j));
   EXPECT_EQ(feet, (std::vector<std::string>{"LeftFoot", "LeftToe", "RightFoot", "RightToe"}));
-  const std::vector<Constraint> on_cmu = plants(cmu, there.reference_poses, walk->motion.fps);
-  const std::vector<Constraint> on_lafan = plants(*lafan, there.poses, walk->motion.fps);
+  const std::vector<Constraint> on_cmu = plants(cmu, there.reference_poses, walk.motion.fps);
+  const std::vector<Constraint> on_lafan = plants(lafan, there.poses, walk.motion.fps);
   ASSERT_GE(on_cmu.size(), 8u);
   EXPECT_EQ(on_lafan.size(), on_cmu.size());
   for (size_t i = 0; i < std::min(on_cmu.size(), on_lafan.size()); ++i) {  // the same steps, give or take frames

@@ -66,6 +66,25 @@ std::string closest_suffix(std::string_view name, std::span<const std::string> c
   return s + ")";
 }
 
+namespace {
+// A joint name without its namespace prefix ("mixamorig1:Hips" -> "Hips").
+std::string_view unqualified(std::string_view name) {
+  const size_t colon = name.rfind(':');
+  return colon == std::string_view::npos ? name : name.substr(colon + 1);
+}
+
+// The joints a rig entry may name: its exact name, else every joint whose name matches it
+// once both lose their namespace prefix (exporters number the prefix per character:
+// mixamorig:, mixamorig1:, ...).
+std::vector<JointIndex> rig_joint_candidates(const Skeleton& skeleton, const std::string& name) {
+  if (const std::optional<JointIndex> j = skeleton.find(name)) return {*j};
+  std::vector<JointIndex> out;
+  for (JointIndex j = 0; j < skeleton.num_joints(); ++j)
+    if (unqualified(skeleton.joint_name(j)) == unqualified(name)) out.push_back(j);
+  return out;
+}
+}  // namespace
+
 Result<std::vector<std::pair<std::string, JointIndex>>> canonical_joints(const Skeleton& skeleton,
                                                                           const Rig* rig) {
   std::vector<std::pair<std::string, JointIndex>> out;
@@ -81,13 +100,22 @@ Result<std::vector<std::pair<std::string, JointIndex>>> canonical_joints(const S
     ctx.dataset = "map." + key;
     if (!seen.emplace(key, out.size()).second)
       return Status(ErrorCode::kConfig, "rig \"" + rig->name + "\": key " + key + " is listed twice", ctx);
-    const std::optional<JointIndex> j = skeleton.find(joint_name);
-    if (!j)
+    const std::vector<JointIndex> found = rig_joint_candidates(skeleton, joint_name);
+    if (found.empty())
       return Status(ErrorCode::kNotFound,
                     "rig \"" + rig->name + "\": " + key + " = \"" + joint_name + "\": no such joint in skeleton \"" +
                         skeleton.name() + "\"" + closest_suffix(joint_name, skeleton.names()),
                     ctx);
-    out.emplace_back(key, *j);
+    if (found.size() > 1) {
+      std::string names;
+      for (const JointIndex j : found) names += (names.empty() ? "" : ", ") + skeleton.joint_name(j);
+      return Status(ErrorCode::kNotFound,
+                    "rig \"" + rig->name + "\": " + key + " = \"" + joint_name + "\": skeleton \"" + skeleton.name() +
+                        "\" has no such joint, and " + std::to_string(found.size()) +
+                        " match it up to their namespace prefix (" + names + "): name one exactly",
+                    ctx);
+    }
+    out.emplace_back(key, found[0]);
   }
   return out;
 }

@@ -7,6 +7,9 @@
 // shared canonical keys; one rig -> the rig side's keys against the other side's names;
 // no rigs -> identical names.
 //
+// A rig entry names a joint exactly, or up to a namespace prefix ("mixamorig:Hips" finds
+// "mixamorig1:Hips" or "Hips") when exactly one joint matches that way.
+//
 // Rejected (kNotFound / kBadStructure / kConfig, the message names rig, key, joint):
 //   - a rig entry naming a joint the skeleton does not have (with up to 3 closest names),
 //   - a rig listing one key twice,

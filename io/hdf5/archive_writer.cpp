@@ -285,13 +285,21 @@ Status ArchiveWriter::carry_over(const std::string& source_path) {
   }
   const h5::Where clips_where{source_path, "/clips"};
   if (!h5::link_exists(source.get(), "clips")) return {};
-  MOTIONMILL_ASSIGN_OR_RETURN(H5Handle clips, h5::open_group(source.get(), "clips", clips_where));
-  MOTIONMILL_ASSIGN_OR_RETURN(const std::vector<std::string> names, h5::child_names(clips.get(), clips_where));
+  // A kill -9 can land while HDF5 writes metadata between two clips' flushes, and leave
+  // /clips unreadable (bad checksum): then its clips are redone rather than the job refused.
+  Result<H5Handle> clips = h5::open_group(source.get(), "clips", clips_where);
+  Result<std::vector<std::string>> listed =
+      clips.ok() ? h5::child_names(clips->get(), clips_where) : Result<std::vector<std::string>>(clips.status());
+  if (!listed.ok()) {
+    warnings_.push_back(listed.status().to_string() + " (damaged by the interruption? its clips are redone)");
+    return {};
+  }
+  const std::vector<std::string>& names = *listed;
   const hid_t dest = file_.get();
   for (const std::string& name : names) {
     if (completed_.count(name) > 0) continue;
     const h5::Where at = clips_where.child(name);
-    Result<H5Handle> group = h5::open_group(clips.get(), name, at);
+    Result<H5Handle> group = h5::open_group(clips->get(), name, at);
     if (!group.ok()) {
       warnings_.push_back(group.status().to_string() + " (redone)");
       continue;
@@ -327,8 +335,12 @@ Status ArchiveWriter::carry_over(const std::string& source_path) {
       }
     } else {
       const std::string skeleton_path = "skeletons/" + *skeleton_name;
-      if (H5Ocopy(source.get(), skeleton_path.c_str(), dest, skeleton_path.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
-        return h5::hdf5_error({path_, "/" + skeleton_path}, "cannot copy skeleton from " + source_path);
+      if (H5Ocopy(source.get(), skeleton_path.c_str(), dest, skeleton_path.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) {
+        H5Ldelete(dest, skeleton_path.c_str(), H5P_DEFAULT);  // whatever part of it was copied
+        warnings_.push_back(h5::hdf5_error({source_path, "/" + skeleton_path}, "cannot copy skeleton").to_string() +
+                            " (clip \"" + name + "\" redone)");
+        continue;
+      }
       skeletons_.emplace(*skeleton_name, std::move(skeleton).value());
     }
     Result<bool> dense = h5::has_dense_attributes(g, at);
@@ -338,8 +350,11 @@ Status ArchiveWriter::carry_over(const std::string& source_path) {
       continue;
     }
     const std::string clip_path = "clips/" + name;
-    if (H5Ocopy(source.get(), clip_path.c_str(), dest, clip_path.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
-      return h5::hdf5_error({path_, "/" + clip_path}, "cannot copy clip from " + source_path);
+    if (H5Ocopy(source.get(), clip_path.c_str(), dest, clip_path.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) {
+      H5Ldelete(dest, clip_path.c_str(), H5P_DEFAULT);  // whatever part of it was copied
+      warnings_.push_back(h5::hdf5_error({source_path, at.object}, "cannot copy clip").to_string() + " (redone)");
+      continue;
+    }
     completed_.insert(name);
     clips_in_file_.insert(name);
   }

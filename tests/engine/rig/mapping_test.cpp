@@ -93,6 +93,37 @@ TEST(MapJoints, RigNamingMissingJointSuggestsClosestNames) {
   EXPECT_EQ(m.status().context().joint, "LeftArmm");
 }
 
+// Exporters number the namespace per character (mixamorig:, mixamorig1:, ...): a rig entry
+// finds its joint up to the prefix when exactly one joint matches, and names the problem
+// when two do.
+TEST(MapJoints, RigEntryFindsAJointUpToItsNamespacePrefix) {
+  SkeletonDesc d;
+  d.name = "character";
+  d.joints = {{"mixamorig1:Hips", "", Vec3(0, 1, 0), {}},
+              {"mixamorig1:LeftUpLeg", "mixamorig1:Hips", Vec3(0.1, 0, 0), {}},
+              {"mixamorig1:LeftLeg", "mixamorig1:LeftUpLeg", Vec3(0, -0.45, 0), {}},
+              {"LeftFoot", "mixamorig1:LeftLeg", Vec3(0, -0.42, 0), {}}};
+  const Skeleton s = test::build_or_die(d);
+  Rig rig;
+  rig.name = "mixamo";
+  rig.map = {{"Hips", "mixamorig:Hips"},
+             {"LeftUpperLeg", "mixamorig:LeftUpLeg"},
+             {"LeftLowerLeg", "mixamorig:LeftLeg"},
+             {"LeftFoot", "mixamorig:LeftFoot"}};
+  Result<std::vector<std::pair<std::string, JointIndex>>> keys = canonical_joints(s, &rig);
+  ASSERT_TRUE(keys.ok()) << keys.status().to_string();
+  ASSERT_EQ(keys->size(), 4u);
+  for (size_t i = 0; i < 4; ++i) EXPECT_EQ((*keys)[i].second, static_cast<JointIndex>(i)) << (*keys)[i].first;
+
+  d.joints.push_back({"other:LeftFoot", "mixamorig1:Hips", Vec3(-0.1, 0, 0), {}});  // now two match
+  const Skeleton two = test::build_or_die(d);
+  Result<std::vector<std::pair<std::string, JointIndex>>> ambiguous = canonical_joints(two, &rig);
+  ASSERT_FALSE(ambiguous.ok());
+  EXPECT_NE(ambiguous.status().message().find("2 match it up to their namespace prefix (LeftFoot, other:LeftFoot)"),
+            std::string::npos)
+      << ambiguous.status().to_string();
+}
+
 TEST(MapJoints, RejectsDuplicateKey) {
   const Skeleton cmu = make_cmu_like(), human = test::make_humanoid();
   Rig rig = cmu_rig();

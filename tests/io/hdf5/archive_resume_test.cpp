@@ -246,6 +246,55 @@ TEST(ArchiveResume, IgnoresAnUnreadablePartialWithAWarning) {
   EXPECT_TRUE(ArchiveReader::open(path).ok());
 }
 
+// A kill -9 while HDF5 writes metadata between two flushes can leave /clips unreadable
+// (seen: "incorrect metadata checksum" on listing it). The resume then redoes those clips
+// with a warning instead of refusing the job. Damage made here: one byte of /clips's
+// object header flipped, so its checksum fails.
+TEST(ArchiveResume, RedoesTheClipsOfAPartialWhoseClipsGroupIsDamaged) {
+  ScratchDir dir;
+  const Skeleton skeleton = make_archive_skeleton();
+  const std::vector<ClipRecord> clips = four_clips(skeleton);
+  const std::string path = dir.path("lib.h5");
+  {
+    Result<ArchiveWriter> writer = ArchiveWriter::create(path, options_with(false));
+    ASSERT_TRUE(writer.ok());
+    ASSERT_TRUE(writer->write_skeleton("target", skeleton).ok());
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(writer->write_clip(clips[static_cast<size_t>(i)]).ok());
+    writer->abandon();
+  }
+  const std::string partial = path + ".partial";
+  haddr_t header = HADDR_UNDEF;
+  {
+    const hid_t f = H5Fopen(partial.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    H5O_info_t info;
+    ASSERT_GE(H5Oget_info_by_name2(f, "clips", &info, H5O_INFO_BASIC, H5P_DEFAULT), 0);
+    header = info.addr;
+    H5Fclose(f);
+  }
+  {
+    std::fstream file(partial, std::ios::binary | std::ios::in | std::ios::out);
+    file.seekg(static_cast<std::streamoff>(header + 8));
+    char byte = 0;
+    file.read(&byte, 1);
+    file.seekp(static_cast<std::streamoff>(header + 8));
+    byte = static_cast<char>(byte ^ 0x5a);
+    file.write(&byte, 1);
+  }
+  Result<ArchiveWriter> resumed = ArchiveWriter::create(path, options_with(true));
+  ASSERT_TRUE(resumed.ok()) << resumed.status().to_string();
+  EXPECT_TRUE(resumed->completed_clips().empty());
+  ASSERT_EQ(resumed->warnings().size(), 1u);
+  EXPECT_NE(resumed->warnings()[0].find("/clips"), std::string::npos) << resumed->warnings()[0];
+  EXPECT_NE(resumed->warnings()[0].find("redone"), std::string::npos) << resumed->warnings()[0];
+  ASSERT_TRUE(resumed->write_skeleton("target", skeleton).ok());
+  for (const ClipRecord& c : clips) ASSERT_TRUE(resumed->write_clip(c).ok()) << c.name;
+  ASSERT_TRUE(resumed->close().ok());
+  Result<ArchiveReader> reader = ArchiveReader::open(path);
+  ASSERT_TRUE(reader.ok()) << reader.status().to_string();
+  EXPECT_EQ(reader->clip_names().size(), 4u);
+}
+
 TEST(ArchiveResume, AnIncompleteClipIsReportedByTheReader) {
   ScratchDir dir;
   const Skeleton skeleton = make_archive_skeleton();

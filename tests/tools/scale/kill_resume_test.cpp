@@ -6,9 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <optional>
 #include <thread>
 
-#include "io/hdf5/archive_reader.h"
 #include "tests/tools/cli/archive_compare.h"
 #include "tests/tools/cli/e2e_jobs.h"
 #include "tests/tools/cli/run_cli.h"
@@ -20,10 +20,17 @@ namespace fs = std::filesystem;
 
 constexpr int kCopies = 40;
 
-// Clips complete in an archive file (a killed run's .partial included).
-size_t count_complete(const std::string& path) {
-  Result<io::ArchiveReader> r = io::ArchiveReader::open(path);
-  return r.ok() ? complete_clips(*r).size() : 0;
+// Clips complete in an archive file (a killed run's .partial included), counted by
+// `motionmill inspect` in its own process: a kill -9 can land while HDF5 writes metadata
+// and leave a .partial that HDF5 cannot read, and reading such a file can crash HDF5.
+// nullopt: the file cannot be read (inspect failed or crashed).
+std::optional<size_t> count_complete(const std::string& path) {
+  const CliResult r = run_cli({"inspect", path});
+  if (r.exit_code != 0) return std::nullopt;
+  size_t complete = 0;
+  const std::string mark = ": status complete";
+  for (size_t at = r.out.find(mark); at != std::string::npos; at = r.out.find(mark, at + 1)) ++complete;
+  return complete;
 }
 
 TEST(CliKillResume, ResumeAfterKill9EqualsUninterruptedRun) {
@@ -46,7 +53,7 @@ TEST(CliKillResume, ResumeAfterKill9EqualsUninterruptedRun) {
   const std::vector<std::string> ref_args = {"run", reference_job, "--threads", "2", "--quiet"};
   const CliResult ref = run_cli(ref_args);
   ASSERT_EQ(ref.exit_code, 0) << describe(ref_args, ref);
-  ASSERT_EQ(count_complete(dir / "ref/lib.h5"), static_cast<size_t>(kCopies));
+  ASSERT_EQ(count_complete(dir / "ref/lib.h5"), std::optional<size_t>(kCopies));
   std::printf("uninterrupted run of %d clips: %.2f s\n", kCopies, ref.seconds);
 
   // Kill -9 once at least one clip is complete and not all are; try a few kill times.
@@ -73,7 +80,15 @@ TEST(CliKillResume, ResumeAfterKill9EqualsUninterruptedRun) {
       done_at_kill = 0;
       continue;
     }
-    done_at_kill = count_complete(partial);
+    const std::optional<size_t> done = count_complete(partial);
+    if (!done) {
+      // The kill landed in a metadata write (ArchiveResume.RedoesTheClipsOfAPartialWhose
+      // ClipsGroupIsDamaged covers the resume of such a file): try another time.
+      std::printf("killed at %.0f%%: the .partial is unreadable; trying another time\n", 100 * fraction);
+      done_at_kill = 0;
+      continue;
+    }
+    done_at_kill = *done;
     std::printf("killed at %.0f%% (%.2f s): %zu of %d clips complete in the .partial\n", 100 * fraction,
                 killed.seconds, done_at_kill, kCopies);
     if (done_at_kill >= 1 && done_at_kill < static_cast<size_t>(kCopies)) break;
@@ -88,7 +103,7 @@ TEST(CliKillResume, ResumeAfterKill9EqualsUninterruptedRun) {
   EXPECT_EQ(refused.exit_code, 2) << describe(plain, refused);
   EXPECT_NE(refused.err.find("lib.h5.partial"), std::string::npos) << refused.err;
   EXPECT_NE(refused.err.find("--resume"), std::string::npos) << refused.err;
-  EXPECT_EQ(count_complete(partial), done_at_kill) << "the refused rerun changed the partial archive";
+  EXPECT_EQ(count_complete(partial), std::optional<size_t>(done_at_kill)) << "the refused rerun changed the partial";
 
   // Resume: the finished clips are kept, the rest redone; the result equals the reference.
   const std::vector<std::string> resume = {"run", job, "--resume", "--threads", "2"};

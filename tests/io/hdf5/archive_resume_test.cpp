@@ -11,8 +11,35 @@
 #include "io/hdf5/archive_writer.h"
 #include "tests/io/hdf5/archive_test_helpers.h"
 
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(leak_sanitizer)
+#define MOTIONMILL_TEST_LSAN 1
+#endif
+#elif defined(__SANITIZE_ADDRESS__)
+#define MOTIONMILL_TEST_LSAN 1
+#endif
+#ifdef MOTIONMILL_TEST_LSAN
+#include <sanitizer/lsan_interface.h>
+#endif
+
 namespace motionmill::io {
 namespace {
+
+// HDF5 1.10 leaks one object header (424 bytes) on its error path for a damaged header;
+// not ours to free. Allocations made while this lives are not reported by LeakSanitizer.
+// HDF5 first empties its free lists, or that header would be a block malloc'ed earlier
+// (reported with the stack of whoever first allocated it).
+struct IgnoreLeaksOfHdf5ErrorPaths {
+  IgnoreLeaksOfHdf5ErrorPaths() {
+    H5garbage_collect();
+#ifdef MOTIONMILL_TEST_LSAN
+    __lsan_disable();
+#endif
+  }
+#ifdef MOTIONMILL_TEST_LSAN
+  ~IgnoreLeaksOfHdf5ErrorPaths() { __lsan_enable(); }
+#endif
+};
 
 using test::make_archive_skeleton;
 using test::make_full_clip;
@@ -281,7 +308,10 @@ TEST(ArchiveResume, RedoesTheClipsOfAPartialWhoseClipsGroupIsDamaged) {
     byte = static_cast<char>(byte ^ 0x5a);
     file.write(&byte, 1);
   }
-  Result<ArchiveWriter> resumed = ArchiveWriter::create(path, options_with(true));
+  Result<ArchiveWriter> resumed = [&] {
+    [[maybe_unused]] const IgnoreLeaksOfHdf5ErrorPaths ignore;
+    return ArchiveWriter::create(path, options_with(true));
+  }();
   ASSERT_TRUE(resumed.ok()) << resumed.status().to_string();
   EXPECT_TRUE(resumed->completed_clips().empty());
   ASSERT_EQ(resumed->warnings().size(), 1u);

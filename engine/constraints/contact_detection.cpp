@@ -154,6 +154,7 @@ std::vector<Constraint> detect_contacts(const Skeleton& reference, const Poses& 
 std::vector<JointIndex> guess_foot_joints(const Skeleton& s) {
   std::vector<JointIndex> out;
   if (s.num_joints() == 0) return out;
+  const JointIndex pelvis = pelvis_joint(s);
   if (!rest_pose_stands(s)) {
     const std::optional<std::array<JointIndex, 2>> legs = leg_branches(s);
     if (!legs) return out;
@@ -173,7 +174,7 @@ std::vector<JointIndex> guess_foot_joints(const Skeleton& s) {
         j = next;
       }
       out.push_back(j);
-      if (s.parent(j) != kNoParent && s.parent(j) != pelvis_joint(s)) out.push_back(s.parent(j));
+      if (s.parent(j) != kNoParent && s.parent(j) != pelvis) out.push_back(s.parent(j));
     }
     std::sort(out.begin(), out.end());
     return out;
@@ -184,7 +185,6 @@ std::vector<JointIndex> guess_foot_joints(const Skeleton& s) {
   double lowest = pts[0][up];
   for (const Vec3& p : pts) lowest = std::min(lowest, p[up]);
   const double leg = leg_length(s);
-  const JointIndex pelvis = pelvis_joint(s);
   for (JointIndex branch : s.children(pelvis)) {
     JointIndex best = kNoParent;
     for (JointIndex j = branch; j < s.num_joints(); ++j) {

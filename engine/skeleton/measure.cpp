@@ -118,17 +118,19 @@ Stance rest_stance(const Skeleton& s) {
   const std::vector<Quat> identity(rest.size(), Quat::Identity());
   return measure_stance(s, rest, identity, Vec3::Unit(axis_index(s.up_axis())));
 }
-}  // namespace
 
-bool rest_pose_stands(const Skeleton& s) {
-  if (s.num_joints() == 0) return false;
-  const Stance stance = rest_stance(s);
+// Whether a rest stance stands, with the pelvis measurably above its lowest point.
+bool stands(const Skeleton& s, const Stance& stance) {
   return stance.standing && stance.height > 1e-6 * std::max(1e-12, skeleton_size(s));
 }
+}  // namespace
+
+bool rest_pose_stands(const Skeleton& s) { return s.num_joints() > 0 && stands(s, rest_stance(s)); }
 
 double leg_length(const Skeleton& s) {
   if (s.num_joints() == 0) return 0.0;
-  return rest_pose_stands(s) ? rest_stance(s).height : leg_chain_length(s);
+  const Stance stance = rest_stance(s);
+  return stands(s, stance) ? stance.height : leg_chain_length(s);
 }
 
 UpAxisGuess guess_up_axis(const Skeleton& s) {

@@ -67,9 +67,9 @@ bool file_exists(const std::string& path) {
 // Superblock and object headers of HDF5 1.8 (readable by every h5py/h5dump in use; dense
 // attribute storage, so a large job_config fits) and STRONG close, so closing the file
 // closes everything in it and the rename that follows sees a finished file. A fixed 64 KiB
-// metadata cache: every clip is flushed when written, so a larger cache holds nothing a
-// later clip reads; it only grows the lists HDF5 walks per object (a contacts job's 148
-// constraint groups per clip wrote 8% faster than with 256 KiB, and half as fast with 16 MiB).
+// metadata cache: every clip is flushed when written, so a larger cache keeps nothing a
+// later clip needs, and it measured slower: a contacts job's 148 constraint groups per clip
+// wrote 8% faster than with 256 KiB, and about twice as fast as with 16 MiB.
 H5Handle file_access_plist() {
   H5Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Kind::kPlist);
   if (!fapl) return fapl;
@@ -285,8 +285,9 @@ Status ArchiveWriter::carry_over(const std::string& source_path) {
   }
   const h5::Where clips_where{source_path, "/clips"};
   if (!h5::link_exists(source.get(), "clips")) return {};
-  // A kill -9 can land while HDF5 writes metadata between two clips' flushes, and leave
-  // /clips unreadable (bad checksum): then its clips are redone rather than the job refused.
+  // A kill -9 that lands while HDF5 writes metadata (in stress runs, during a clip's flush)
+  // can leave /clips unreadable (bad checksum): then its clips are redone rather than the
+  // job refused.
   Result<H5Handle> clips = h5::open_group(source.get(), "clips", clips_where);
   Result<std::vector<std::string>> listed =
       clips.ok() ? h5::child_names(clips->get(), clips_where) : Result<std::vector<std::string>>(clips.status());

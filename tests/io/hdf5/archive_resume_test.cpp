@@ -59,6 +59,22 @@ std::vector<ClipRecord> four_clips(const Skeleton& skeleton) {
   return clips;
 }
 
+// Writes `skeleton` and `clips` into `path`, then closes the archive (`finish`) or stops
+// as a killed process would after its last flush, leaving `path`.partial. Call it through
+// ASSERT_NO_FATAL_FAILURE.
+void write_archive(const std::string& path, const Skeleton& skeleton, const std::vector<ClipRecord>& clips,
+                   bool finish) {
+  Result<ArchiveWriter> writer = ArchiveWriter::create(path, options_with(false));
+  ASSERT_TRUE(writer.ok()) << writer.status().to_string();
+  ASSERT_TRUE(writer->write_skeleton("target", skeleton).ok());
+  for (const ClipRecord& c : clips) ASSERT_TRUE(writer->write_clip(c).ok()) << c.name;
+  if (finish) {
+    ASSERT_TRUE(writer->close().ok());
+  } else {
+    writer->abandon();
+  }
+}
+
 // Every dataset value and attribute that a reader sees, compared exactly.
 void expect_same_clip(const ClipRecord& a, const ClipRecord& b) {
   EXPECT_EQ(a.name, b.name);
@@ -108,13 +124,7 @@ TEST(ArchiveResume, CarriesOverCompleteClipsAfterACrashAndMatchesAnUninterrupted
   const std::vector<ClipRecord> clips = four_clips(skeleton);
 
   const std::string reference = dir.path("reference.h5");
-  {
-    Result<ArchiveWriter> writer = ArchiveWriter::create(reference, options_with(false));
-    ASSERT_TRUE(writer.ok());
-    ASSERT_TRUE(writer->write_skeleton("target", skeleton).ok());
-    for (const ClipRecord& c : clips) ASSERT_TRUE(writer->write_clip(c).ok());
-    ASSERT_TRUE(writer->close().ok());
-  }
+  ASSERT_NO_FATAL_FAILURE(write_archive(reference, skeleton, clips, /*finish=*/true));
 
   const std::string path = dir.path("lib.h5");
   {
@@ -157,13 +167,7 @@ TEST(ArchiveResume, ResumesFromAFinishedArchiveAndSkipsEverythingDone) {
   const Skeleton skeleton = make_archive_skeleton();
   const std::vector<ClipRecord> clips = four_clips(skeleton);
   const std::string path = dir.path("lib.h5");
-  {
-    Result<ArchiveWriter> writer = ArchiveWriter::create(path, options_with(false));
-    ASSERT_TRUE(writer.ok());
-    ASSERT_TRUE(writer->write_skeleton("target", skeleton).ok());
-    for (const ClipRecord& c : clips) ASSERT_TRUE(writer->write_clip(c).ok());
-    ASSERT_TRUE(writer->close().ok());
-  }
+  ASSERT_NO_FATAL_FAILURE(write_archive(path, skeleton, clips, /*finish=*/true));
   Result<ArchiveWriter> resumed = ArchiveWriter::create(path, options_with(true));
   ASSERT_TRUE(resumed.ok()) << resumed.status().to_string();
   EXPECT_EQ(resumed->completed_clips().size(), 4u);
@@ -178,16 +182,9 @@ TEST(ArchiveResume, RedoesIncompleteClipsAndClipsOfAnotherConfig) {
   const Skeleton skeleton = make_archive_skeleton();
   const std::vector<ClipRecord> clips = four_clips(skeleton);
   const std::string path = dir.path("lib.h5");
-  {
-    Result<ArchiveWriter> writer = ArchiveWriter::create(path, options_with(false));
-    ASSERT_TRUE(writer.ok());
-    ASSERT_TRUE(writer->write_skeleton("target", skeleton).ok());
-    ASSERT_TRUE(writer->write_clip(clips[0]).ok());
-    ClipRecord other = clips[1];
-    other.config_hash = "another-config";
-    ASSERT_TRUE(writer->write_clip(other).ok());
-    writer->abandon();
-  }
+  ClipRecord other = clips[1];
+  other.config_hash = "another-config";
+  ASSERT_NO_FATAL_FAILURE(write_archive(path, skeleton, {clips[0], other}, /*finish=*/false));
   {
     // A clip group the killed writer had begun: datasets but no status attribute.
     const std::string partial = path + ".partial";
@@ -219,12 +216,7 @@ TEST(ArchiveResume, RedoesAClipWhoseAttributesAreInDenseStorage) {
   ScratchDir dir;
   const Skeleton skeleton = make_archive_skeleton();
   const std::string path = dir.path("lib.h5");
-  {
-    Result<ArchiveWriter> writer = ArchiveWriter::create(path, options_with(false));
-    ASSERT_TRUE(writer.ok());
-    ASSERT_TRUE(writer->write_skeleton("target", skeleton).ok());
-    writer->abandon();
-  }
+  ASSERT_NO_FATAL_FAILURE(write_archive(path, skeleton, {}, /*finish=*/false));
   {
     const std::string partial = path + ".partial";
     const hid_t file = H5Fopen(partial.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
@@ -273,8 +265,8 @@ TEST(ArchiveResume, IgnoresAnUnreadablePartialWithAWarning) {
   EXPECT_TRUE(ArchiveReader::open(path).ok());
 }
 
-// A kill -9 while HDF5 writes metadata between two flushes can leave /clips unreadable
-// (seen: "incorrect metadata checksum" on listing it). The resume then redoes those clips
+// A kill -9 while HDF5 writes metadata (in stress runs: during a clip's flush) can leave
+// /clips unreadable (seen: "incorrect metadata checksum" on listing it). The resume then redoes those clips
 // with a warning instead of refusing the job. Damage made here: one byte of /clips's
 // object header flipped, so its checksum fails.
 TEST(ArchiveResume, RedoesTheClipsOfAPartialWhoseClipsGroupIsDamaged) {
@@ -282,13 +274,7 @@ TEST(ArchiveResume, RedoesTheClipsOfAPartialWhoseClipsGroupIsDamaged) {
   const Skeleton skeleton = make_archive_skeleton();
   const std::vector<ClipRecord> clips = four_clips(skeleton);
   const std::string path = dir.path("lib.h5");
-  {
-    Result<ArchiveWriter> writer = ArchiveWriter::create(path, options_with(false));
-    ASSERT_TRUE(writer.ok());
-    ASSERT_TRUE(writer->write_skeleton("target", skeleton).ok());
-    for (int i = 0; i < 3; ++i) ASSERT_TRUE(writer->write_clip(clips[static_cast<size_t>(i)]).ok());
-    writer->abandon();
-  }
+  ASSERT_NO_FATAL_FAILURE(write_archive(path, skeleton, {clips[0], clips[1], clips[2]}, /*finish=*/false));
   const std::string partial = path + ".partial";
   haddr_t header = HADDR_UNDEF;
   {
@@ -329,12 +315,7 @@ TEST(ArchiveResume, AnIncompleteClipIsReportedByTheReader) {
   ScratchDir dir;
   const Skeleton skeleton = make_archive_skeleton();
   const std::string path = dir.path("lib.h5");
-  {
-    Result<ArchiveWriter> writer = ArchiveWriter::create(path, options_with(false));
-    ASSERT_TRUE(writer.ok());
-    ASSERT_TRUE(writer->write_skeleton("target", skeleton).ok());
-    ASSERT_TRUE(writer->close().ok());
-  }
+  ASSERT_NO_FATAL_FAILURE(write_archive(path, skeleton, {}, /*finish=*/true));
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   ASSERT_GE(file, 0);
   H5Gclose(H5Gcreate2(file, "/clips/half", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));

@@ -50,7 +50,10 @@ target_compile_options(motionmill_warnings INTERFACE -Wall -Wextra -Wpedantic -W
 add_library(motionmill_arch INTERFACE)
 # No FMA contraction: a frame must give the same bits whichever SIMD lane or scalar tail
 # computes it, so results never depend on shard boundaries or thread count.
-target_compile_options(motionmill_arch INTERFACE -ffp-contract=off)
+target_compile_options(motionmill_arch INTERFACE -ffp-contract=off
+                       # libm's errno is never read here; without it a loop's std::sqrt
+                       # vectorises (the IEEE sqrt in every lane: the same bits as scalar).
+                       -fno-math-errno)
 if(MOTIONMILL_NATIVE)
   target_compile_options(motionmill_arch INTERFACE -march=native)
 endif()

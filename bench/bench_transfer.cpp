@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "bench/bench_clip.h"
+#include "engine/metrics/retarget_metrics.h"
 
 namespace motionmill::bench {
 namespace {
@@ -59,8 +60,21 @@ void BM_TransferAndFk(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * frames);
 }
 
+// The pipeline's quality metrics (engine/metrics/retarget_metrics.h) over the clip's
+// transferred poses: they fit in L2, so this is the stage's cost with its inputs in cache.
+void BM_MeasureRetarget(benchmark::State& state) {
+  const RetargetedClip& c = clip(0);
+  if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
+  for (auto _ : state) {
+    const RetargetMetrics m = measure_retarget(c.plan, c.reference_poses, c.transfer, c.unconstrained, c.ground);
+    benchmark::DoNotOptimize(m.max_direction_error_deg_per_frame.data());
+  }
+  state.SetItemsProcessed(state.iterations() * c.transfer.num_frames());
+}
+
 BENCHMARK(BM_Transfer)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_TransferAndFk)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MeasureRetarget)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace motionmill::bench

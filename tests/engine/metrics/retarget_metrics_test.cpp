@@ -144,6 +144,30 @@ TEST_F(RetargetMetricsOnWalk, PerturbedTargetMatchesStdAtan2) {
   expect_matches(m, expected_metrics(run.plan, run.reference_poses, run.motion, poses), 4);
 }
 
+// Bones shorter than `tiny` in some frames (a reference chain collapsed, a target bone
+// collapsed) are skipped in those frames only: in every SIMD lane and in the chunk tail.
+TEST_F(RetargetMetricsOnWalk, CollapsedBonesAreSkippedFrameByFrame) {
+  test::RetargetRun run = test::run_retarget(skeleton_, clip_, skeleton_);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  for (Quat& q : run.motion.local_rotations) q = (q * Quat(Eigen::AngleAxisd(noise(rng), Vec3::UnitX()))).normalized();
+  Poses poses = compute_poses(skeleton_, run.motion);
+  const int n = skeleton_.num_joints();
+  const JointIndex knee = *skeleton_.find("LeftLeg"), hip = skeleton_.parent(knee);
+  const JointIndex wrist = *skeleton_.find("RightHand"), elbow = skeleton_.parent(wrist);
+  const Expected before = expected_metrics(run.plan, run.reference_poses, run.motion, poses);
+  // Frames 3, 17..20 (lanes of the first chunks) and 4997 (the partial last chunk).
+  for (const long long f : {3LL, 17LL, 18LL, 19LL, 20LL, 4997LL}) {
+    const auto i = static_cast<size_t>(f * n);
+    run.reference_poses.positions[i + static_cast<size_t>(knee)] = run.reference_poses.positions[i + static_cast<size_t>(hip)];
+    poses.positions[i + static_cast<size_t>(wrist)] = poses.positions[i + static_cast<size_t>(elbow)];
+  }
+  const RetargetMetrics m = measure_retarget(run.plan, run.reference_poses, run.motion, poses);
+  const Expected want = expected_metrics(run.plan, run.reference_poses, run.motion, poses);
+  EXPECT_NE(want.mean_dir, before.mean_dir);  // the collapse changed what is measured
+  expect_matches(m, want, 4);
+}
+
 TEST_F(RetargetMetricsOnWalk, GroundOverloadAndThreadCountGiveTheSameBits) {
   test::RetargetRun run = test::run_retarget(skeleton_, clip_, skeleton_);
   std::mt19937_64 rng(5);

@@ -217,6 +217,14 @@ Result<ArchiveReader> ArchiveReader::open(const std::string& path) {
   reader.file_ = H5Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Kind::kFile);
   if (!reader.file_) return h5::hdf5_error(root, "cannot open archive");
   MOTIONMILL_RETURN_IF_ERROR(schema::check_schema(reader.file_.get(), path));
+  // The top-level groups must list (clip_names() and the others return lists, not errors):
+  // a group damaged by an interrupted write is an error here, not an empty archive.
+  for (const char* group : {"clips", "skeletons", "failures"}) {
+    if (!h5::link_exists(reader.file_.get(), group)) continue;
+    const h5::Where where{path, std::string("/") + group};
+    MOTIONMILL_ASSIGN_OR_RETURN(H5Handle g, h5::open_group(reader.file_.get(), group, where));
+    MOTIONMILL_RETURN_IF_ERROR(h5::child_names(g.get(), where).status());
+  }
   return reader;
 }
 

@@ -8,6 +8,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "io/common/isolated_call.h"
 #include "io/hdf5/chunk_codec.h"
 
 namespace motionmill::io::h5 {
@@ -253,7 +254,9 @@ Result<H5Handle> require_group(hid_t loc, const std::string& name, const Where& 
   return create_group(loc, name, where);
 }
 
-Result<std::vector<std::string>> child_names(hid_t group, const Where& where) {
+namespace {
+
+Result<std::vector<std::string>> list_links(hid_t group, const Where& where) {
   std::vector<std::string> names;
   hsize_t index = 0;
   const auto collect = [](hid_t, const char* name, const H5L_info_t*, void* data) noexcept -> herr_t {
@@ -268,6 +271,47 @@ Result<std::vector<std::string>> child_names(hid_t group, const Where& where) {
     return hdf5_error(where, "cannot list group members");
   std::sort(names.begin(), names.end());
   return names;
+}
+
+// list_links in a child process (io/common/isolated_call.h); the names come back each
+// ended by '\0' (HDF5 link names are C strings).
+Result<std::vector<std::string>> list_links_in_child(hid_t group, const Where& where) {
+  Result<std::string> reply = call_isolated([&]() -> Result<std::string> {
+    MOTIONMILL_ASSIGN_OR_RETURN(const std::vector<std::string> names, list_links(group, where));
+    std::string joined;
+    for (const std::string& name : names) joined.append(name).push_back('\0');
+    return joined;
+  });
+  if (!reply.ok()) {
+    const Status& st = reply.status();
+    if (st.code() == ErrorCode::kInternal)  // the child died
+      return archive_error(ErrorCode::kHdf5, where,
+                           "cannot list group members: the HDF5 library " + st.message() +
+                               " reading them; the file is damaged");
+    return archive_error(st.code(), where, st.message());
+  }
+  std::vector<std::string> names;
+  for (size_t begin = 0; begin < reply->size();) {
+    const size_t end = reply->find('\0', begin);
+    if (end == std::string::npos) break;
+    names.emplace_back(*reply, begin, end - begin);
+    begin = end + 1;
+  }
+  return names;
+}
+
+}  // namespace
+
+Result<std::vector<std::string>> child_names(hid_t group, const Where& where) {
+  // Dense link storage (a fractal heap and a B-tree: groups of more than 8 links here) is
+  // listed in a child process. On some such heaps damaged by a kill -9 during a flush,
+  // HDF5 1.10.8 frees uninitialised pointers while unwinding the listing's error: seen as
+  // a SIGSEGV in H5G__link_release_table from `motionmill inspect` of a leftover partial.
+  // Compact groups (the links in the object header) are listed here.
+  H5G_info_t info;
+  if (H5Gget_info(group, &info) < 0) return hdf5_error(where, "cannot read the group's link storage");
+  if (info.storage_type == H5G_STORAGE_TYPE_DENSE) return list_links_in_child(group, where);
+  return list_links(group, where);
 }
 
 Result<bool> has_dense_attributes(hid_t group, const Where& where) {

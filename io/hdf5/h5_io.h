@@ -69,7 +69,8 @@ Result<H5Handle> open_group(hid_t loc, const std::string& name, const Where& whe
 Result<H5Handle> create_group(hid_t loc, const std::string& name, const Where& where);
 // Opens the group or creates it when missing.
 Result<H5Handle> require_group(hid_t loc, const std::string& name, const Where& where);
-// Names of the links in a group, sorted (byte order).
+// Names of the links in a group, sorted (byte order). A damaged group that crashes the
+// HDF5 library while it is listed gives an error, not a crash (see h5_io.cpp).
 Result<std::vector<std::string>> child_names(hid_t group, const Where& where);
 // True when `group` or any object below it keeps attributes in dense storage (which
 // H5Ocopy of HDF5 1.10.8 cannot copy when they are variable-length strings).

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <algorithm>
 #include <fstream>
+#include <iterator>
 
 #include "io/hdf5/archive_reader.h"
 #include "io/hdf5/archive_summary.h"
@@ -25,6 +27,66 @@ std::string write_one_clip_archive(const ScratchDir& dir, const Skeleton& skelet
   EXPECT_TRUE(writer->write_clip(make_full_clip("walk", skeleton, 4, 24)).ok());
   EXPECT_TRUE(writer->close().ok());
   return path;
+}
+
+// 20 clips: /clips keeps its links in dense storage (a fractal heap indexed by a v2
+// B-tree), which is listed in a child process (io/hdf5/h5_io.cpp).
+std::string write_twenty_clip_archive(const ScratchDir& dir) {
+  const Skeleton skeleton = make_archive_skeleton();
+  const std::string path = dir.path("many.h5");
+  Result<ArchiveWriter> writer = ArchiveWriter::create(path, ArchiveOptions{});
+  EXPECT_TRUE(writer.ok()) << writer.status().to_string();
+  EXPECT_TRUE(writer->write_skeleton("target", skeleton).ok());
+  for (int i = 19; i >= 0; --i)
+    EXPECT_TRUE(writer->write_clip(make_full_clip("clip" + std::to_string(i), skeleton, 2, 24)).ok());
+  EXPECT_TRUE(writer->close().ok());
+  return path;
+}
+
+TEST(ArchiveErrors, ADenseClipsGroupListsThroughTheChildProcess) {
+  ScratchDir dir;
+  const std::string path = write_twenty_clip_archive(dir);
+  {  // the storage the child-process listing is for (raw API: nothing of the code under test)
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t clips = H5Gopen2(file, "clips", H5P_DEFAULT);
+    H5G_info_t info;
+    ASSERT_GE(H5Gget_info(clips, &info), 0);
+    EXPECT_EQ(info.storage_type, H5G_STORAGE_TYPE_DENSE);
+    H5Gclose(clips);
+    H5Fclose(file);
+  }
+  Result<ArchiveReader> reader = ArchiveReader::open(path);
+  ASSERT_TRUE(reader.ok()) << reader.status().to_string();
+  std::vector<std::string> want;
+  for (int i = 0; i < 20; ++i) want.push_back("clip" + std::to_string(i));
+  std::sort(want.begin(), want.end());
+  EXPECT_EQ(reader->clip_names(), want);
+  EXPECT_TRUE(reader->read_clip("clip7").ok());
+}
+
+// Damage in /clips' link index (a v2 B-tree leaf, whose checksum then fails): opening the
+// archive is an error that names /clips, not an archive that seems to have no clips.
+TEST(ArchiveErrors, ADamagedClipsIndexIsAnErrorNotAnEmptyArchive) {
+  ScratchDir dir;
+  const std::string path = write_twenty_clip_archive(dir);
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const size_t leaf = bytes.find("BTLF");
+  ASSERT_NE(leaf, std::string::npos) << "no v2 B-tree leaf: /clips is not in dense storage";
+  ASSERT_EQ(bytes.find("BTLF", leaf + 4), std::string::npos) << "more than one leaf: which is /clips'?";
+  bytes[leaf + 12] = static_cast<char>(bytes[leaf + 12] ^ 0x5a);
+  {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
+  Result<ArchiveReader> reader = ArchiveReader::open(path);
+  ASSERT_FALSE(reader.ok());
+  EXPECT_EQ(reader.status().context().dataset, "/clips") << reader.status().to_string();
+  EXPECT_NE(reader.status().message().find("cannot list group members"), std::string::npos)
+      << reader.status().to_string();
 }
 
 TEST(ArchiveErrors, ANonHdf5FileNamesThePathAndHdf5sReason) {

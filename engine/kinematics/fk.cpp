@@ -2,6 +2,10 @@
 
 #include <cassert>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include "engine/kinematics/detail/fk_soa.h"
 
 namespace motionmill {
@@ -25,6 +29,40 @@ void forward_kinematics_frame(const Skeleton& skeleton, std::span<const Quat> lo
 }
 
 namespace {
+
+using SoaQuat4 = detail::SoaQuat<double, 4>;
+using SoaVec4 = detail::SoaVec3<double, 4>;
+
+#if defined(__AVX2__)
+// Four quaternions (Eigen's storage: x, y, z, w) into lanes: a 4x4 transpose in eight
+// shuffles, where element-wise copies were most of the batched FK's time. (The way back,
+// four 32-byte stores, measured 10% slower than element-wise on a 20k-frame clip: the
+// world rotations are still written element by element.)
+inline void quats_to_lanes(const Quat& a, const Quat& b, const Quat& c, const Quat& d, SoaQuat4& out) {
+  const __m256d qa = _mm256_loadu_pd(a.coeffs().data()), qb = _mm256_loadu_pd(b.coeffs().data());
+  const __m256d qc = _mm256_loadu_pd(c.coeffs().data()), qd = _mm256_loadu_pd(d.coeffs().data());
+  const __m256d xz_ab = _mm256_unpacklo_pd(qa, qb), yw_ab = _mm256_unpackhi_pd(qa, qb);  // xa xb za zb / ya yb wa wb
+  const __m256d xz_cd = _mm256_unpacklo_pd(qc, qd), yw_cd = _mm256_unpackhi_pd(qc, qd);
+  _mm256_storeu_pd(out.x, _mm256_permute2f128_pd(xz_ab, xz_cd, 0x20));
+  _mm256_storeu_pd(out.z, _mm256_permute2f128_pd(xz_ab, xz_cd, 0x31));
+  _mm256_storeu_pd(out.y, _mm256_permute2f128_pd(yw_ab, yw_cd, 0x20));
+  _mm256_storeu_pd(out.w, _mm256_permute2f128_pd(yw_ab, yw_cd, 0x31));
+}
+// Lanes into four positions (24 bytes each: a 16-byte and an 8-byte store, nothing past them).
+inline void lanes_to_positions(const SoaVec4& p, Vec3& a, Vec3& b, Vec3& c, Vec3& d) {
+  const __m256d x = _mm256_loadu_pd(p.x), y = _mm256_loadu_pd(p.y);
+  const __m256d xy_02 = _mm256_unpacklo_pd(x, y), xy_13 = _mm256_unpackhi_pd(x, y);  // x0 y0 x2 y2 / x1 y1 x3 y3
+  _mm_storeu_pd(a.data(), _mm256_castpd256_pd128(xy_02));
+  _mm_storeu_pd(b.data(), _mm256_castpd256_pd128(xy_13));
+  _mm_storeu_pd(c.data(), _mm256_extractf128_pd(xy_02, 1));
+  _mm_storeu_pd(d.data(), _mm256_extractf128_pd(xy_13, 1));
+  a.z() = p.z[0];
+  b.z() = p.z[1];
+  c.z() = p.z[2];
+  d.z() = p.z[3];
+}
+#endif
+
 Status check_fk_args(const Skeleton& skeleton, const Motion& motion, FrameRange range,
                      size_t rot_size, size_t pos_size) {
   if (motion.num_joints != skeleton.num_joints())
@@ -67,8 +105,8 @@ Status forward_kinematics_batched(const Skeleton& skeleton, const Motion& motion
                                   std::span<Quat> out_global, std::span<Vec3> out_pos) {
   MOTIONMILL_RETURN_IF_ERROR(check_fk_args(skeleton, motion, range, out_global.size(), out_pos.size()));
   constexpr int L = 4;  // doubles per AVX2 register
-  using SQ = detail::SoaQuat<double, L>;
-  using SV = detail::SoaVec3<double, L>;
+  using SQ = SoaQuat4;
+  using SV = SoaVec4;
   const int n = skeleton.num_joints();
   const auto nu = static_cast<size_t>(n);
   std::vector<SQ> local(nu), global(nu);
@@ -84,9 +122,18 @@ Status forward_kinematics_batched(const Skeleton& skeleton, const Motion& motion
   }
   for (long long b = 0; b < range.count; b += L) {
     const int lanes = static_cast<int>(std::min<long long>(L, range.count - b));
+    [[maybe_unused]] const bool full = lanes == L;
     // AoS -> SoA; padding lanes are identity / zero so no garbage reaches the math.
     for (int j = 0; j < n; ++j) {
       SQ& q = local[static_cast<size_t>(j)];
+#if defined(__AVX2__)
+      if (full) {
+        const long long f = range.first + b;
+        quats_to_lanes(motion.rotation(f, j), motion.rotation(f + 1, j), motion.rotation(f + 2, j),
+                       motion.rotation(f + 3, j), q);
+        continue;
+      }
+#endif
       for (int l = 0; l < L; ++l) {
         if (l < lanes) {
           const Quat& src = motion.rotation(range.first + b + l, j);
@@ -113,6 +160,21 @@ Status forward_kinematics_batched(const Skeleton& skeleton, const Motion& motion
     detail::soa_fk_block<double, L>(n, skeleton.parents().data(), local.data(), trans.data(), global.data(),
                                     pos.data());
     // SoA -> AoS.
+#if defined(__AVX2__)
+    if (full) {
+      const size_t o = static_cast<size_t>(b) * nu;
+      for (int j = 0; j < n; ++j) {
+        const auto ju = static_cast<size_t>(j);
+        if (!out_global.empty())
+          for (int l = 0; l < L; ++l)
+            out_global[o + static_cast<size_t>(l) * nu + ju] = Quat(global[ju].w[l], global[ju].x[l], global[ju].y[l], global[ju].z[l]);
+        if (!out_pos.empty())
+          lanes_to_positions(pos[ju], out_pos[o + ju], out_pos[o + nu + ju], out_pos[o + 2 * nu + ju],
+                             out_pos[o + 3 * nu + ju]);
+      }
+      continue;
+    }
+#endif
     for (int l = 0; l < lanes; ++l) {
       const size_t o = static_cast<size_t>(b + l) * nu;
       for (int j = 0; j < n; ++j) {

@@ -102,6 +102,26 @@ TEST(ForwardKinematics, BatchedPositionsOnlyAreTheSameBits) {
   }
 }
 
+// A frame's bits do not depend on its place: in a full block of lanes (the vector
+// transposes) or alone (the element-wise tail), so shard boundaries never show.
+TEST(ForwardKinematics, AFrameHasTheSameBitsInAFullLaneBlockAndAlone) {
+  const Skeleton s = test::make_random_skeleton(83, 31);
+  const Motion m = test::make_random_motion(s, 83, 16);
+  const size_t n = 16 * 31;
+  std::vector<Quat> g(n);
+  std::vector<Vec3> p(n);
+  ASSERT_TRUE(forward_kinematics_batched(s, m, {0, 16}, g, p).ok());
+  for (long long f = 0; f < 16; ++f) {
+    std::vector<Quat> g1(31);
+    std::vector<Vec3> p1(31);
+    ASSERT_TRUE(forward_kinematics_batched(s, m, {f, 1}, g1, p1).ok());
+    for (size_t j = 0; j < 31; ++j) {
+      ASSERT_EQ(p1[j], p[static_cast<size_t>(f) * 31 + j]) << "frame " << f << " joint " << j;
+      ASSERT_EQ(g1[j].coeffs(), g[static_cast<size_t>(f) * 31 + j].coeffs()) << "frame " << f << " joint " << j;
+    }
+  }
+}
+
 TEST(ForwardKinematics, RejectsBadArguments) {
   const Skeleton s = test::make_random_skeleton(61, 5);
   const Motion m = test::make_random_motion(s, 61, 4);

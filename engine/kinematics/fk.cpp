@@ -7,6 +7,7 @@
 #endif
 
 #include "engine/kinematics/detail/fk_soa.h"
+#include "engine/math/quat_transpose.h"
 
 namespace motionmill {
 
@@ -34,20 +35,8 @@ using SoaQuat4 = detail::SoaQuat<double, 4>;
 using SoaVec4 = detail::SoaVec3<double, 4>;
 
 #if defined(__AVX2__)
-// Four quaternions (Eigen's storage: x, y, z, w) into lanes: a 4x4 transpose in eight
-// shuffles, where element-wise copies were most of the batched FK's time. (The way back,
-// four 32-byte stores, measured 10% slower than element-wise on a 20k-frame clip: the
-// world rotations are still written element by element.)
-inline void quats_to_lanes(const Quat& a, const Quat& b, const Quat& c, const Quat& d, SoaQuat4& out) {
-  const __m256d qa = _mm256_loadu_pd(a.coeffs().data()), qb = _mm256_loadu_pd(b.coeffs().data());
-  const __m256d qc = _mm256_loadu_pd(c.coeffs().data()), qd = _mm256_loadu_pd(d.coeffs().data());
-  const __m256d xz_ab = _mm256_unpacklo_pd(qa, qb), yw_ab = _mm256_unpackhi_pd(qa, qb);  // xa xb za zb / ya yb wa wb
-  const __m256d xz_cd = _mm256_unpacklo_pd(qc, qd), yw_cd = _mm256_unpackhi_pd(qc, qd);
-  _mm256_storeu_pd(out.x, _mm256_permute2f128_pd(xz_ab, xz_cd, 0x20));
-  _mm256_storeu_pd(out.z, _mm256_permute2f128_pd(xz_ab, xz_cd, 0x31));
-  _mm256_storeu_pd(out.y, _mm256_permute2f128_pd(yw_ab, yw_cd, 0x20));
-  _mm256_storeu_pd(out.w, _mm256_permute2f128_pd(yw_ab, yw_cd, 0x31));
-}
+// (The world rotations are written element by element: four 32-byte stores, the way back
+// of quats_to_lanes, measured 10% slower on a 20k-frame clip.)
 // Lanes into four positions (24 bytes each: a 16-byte and an 8-byte store, nothing past them).
 inline void lanes_to_positions(const SoaVec4& p, Vec3& a, Vec3& b, Vec3& c, Vec3& d) {
   const __m256d x = _mm256_loadu_pd(p.x), y = _mm256_loadu_pd(p.y);
@@ -130,7 +119,7 @@ Status forward_kinematics_batched(const Skeleton& skeleton, const Motion& motion
       if (full) {
         const long long f = range.first + b;
         quats_to_lanes(motion.rotation(f, j), motion.rotation(f + 1, j), motion.rotation(f + 2, j),
-                       motion.rotation(f + 3, j), q);
+                       motion.rotation(f + 3, j), q.x, q.y, q.z, q.w);
         continue;
       }
 #endif

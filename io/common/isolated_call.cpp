@@ -1,9 +1,13 @@
 #include "io/common/isolated_call.h"
 
+#include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -23,13 +27,21 @@ bool write_all(int fd, const std::string& bytes) {
   return true;
 }
 
-std::string read_all(int fd) {
-  std::string out;
+// Everything the child writes until it closes the pipe, or false if that takes longer
+// than `seconds` (a child stuck on a lock some other thread held at the fork).
+bool read_all(int fd, int seconds, std::string& out) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
   char buffer[4096];
   for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return false;
+    pollfd p{fd, POLLIN, 0};
+    const int ready = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
+    if (ready < 0 && errno != EINTR) return true;  // cannot wait: take what came
+    if (ready <= 0) continue;
     const ssize_t n = ::read(fd, buffer, sizeof buffer);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return out;
+    if (n <= 0) return true;
     out.append(buffer, static_cast<size_t>(n));
   }
 }
@@ -44,7 +56,7 @@ std::string encode(const Result<std::string>& r) {
 
 }  // namespace
 
-Result<std::string> call_isolated(const std::function<Result<std::string>()>& fn) {
+Result<std::string> call_isolated(const std::function<Result<std::string>()>& fn, int timeout_seconds) {
   int fds[2];
   if (::pipe(fds) != 0) return fn();
   std::fflush(nullptr);  // what stdio holds is not written twice (by the child as well)
@@ -67,12 +79,21 @@ Result<std::string> call_isolated(const std::function<Result<std::string>()>& fn
     ::_exit(write_all(fds[1], reply) ? 0 : 1);
   }
   ::close(fds[1]);
-  const std::string reply = read_all(fds[0]);
+  std::string reply;
+  const bool finished = read_all(fds[0], timeout_seconds, reply);
   ::close(fds[0]);
+  if (!finished) ::kill(pid, SIGKILL);
   int status = 0;
+  bool reaped = true;
   while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return error(ErrorCode::kInternal, std::string("waitpid: ") + std::strerror(errno));
+    if (errno != EINTR) {
+      reaped = false;  // SIGCHLD ignored by the program: no status, the reply decides
+      break;
+    }
   }
+  if (!finished)
+    return error(ErrorCode::kInternal, "gave no answer in " + std::to_string(timeout_seconds) + " s (stopped)");
+  if (!reaped) status = 0;
   if (WIFSIGNALED(status)) {
     const int sig = WTERMSIG(status);
     const char* name = ::strsignal(sig);

@@ -7,7 +7,8 @@
 // flush this process's files from the child).
 //   - fn's value or error comes back as it was (an error keeps its code and message; its
 //     context, file and line, is the caller's to add).
-//   - A child killed by a signal gives kInternal "... crashed (signal N: name)".
+//   - A child killed by a signal gives kInternal "crashed (signal N: name)"; one that gives
+//     no answer in timeout_seconds is killed: kInternal "gave no answer in T s (stopped)".
 //   - If no child can be made (fork or pipe fails), fn runs in this process.
 // For calls made while no other thread of this process holds a lock the child needs (a
 // forked child has only the calling thread): at a job's start, in inspect, in merge.
@@ -20,6 +21,6 @@
 
 namespace motionmill::io {
 
-Result<std::string> call_isolated(const std::function<Result<std::string>()>& fn);
+Result<std::string> call_isolated(const std::function<Result<std::string>()>& fn, int timeout_seconds = 120);
 
 }  // namespace motionmill::io

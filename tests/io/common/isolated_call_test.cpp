@@ -3,8 +3,10 @@
 // the child works on a copy of this process's memory.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdlib>
+#include <stdexcept>
 #include <string>
 
 #include "io/common/isolated_call.h"
@@ -57,6 +59,17 @@ TEST(CallIsolated, TheChildWorksOnACopy) {
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(*r, "99");
   EXPECT_EQ(counter, 1);
+}
+
+TEST(CallIsolated, AChildThatHangsIsStoppedAndIsAnError) {
+  const Result<std::string> r = call_isolated(
+      []() -> Result<std::string> {
+        ::sleep(30);
+        return std::string("late");
+      },
+      1);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("gave no answer in 1 s"), std::string::npos) << r.status().to_string();
 }
 
 TEST(CallIsolated, AnExceptionIsAnError) {

@@ -10,7 +10,8 @@
 #   --clips C    number of clips (default 200), each N / C frames
 #   --repeat R   R rounds of (a)-(e) at every thread count, interleaved; each figure is the
 #                round with the most frames/s (a neighbour on this VM only ever slows a run
-#                down, so the best of R is the least disturbed); default 1
+#                down, so the best of R is the least disturbed); default 1. With R > 1 each
+#                round's own ratios and their median are printed as well
 #   --no-peer    skip the Python peer (bench/peers/retarget_numpy.py)
 #   --keep DIR   copy the run reports and the generated job files to DIR
 # Binaries: $MOTIONMILL_BUILD (default <repo>/build/release): tools/motionmill and
@@ -152,8 +153,12 @@ kv() { tr ' ' '\n' <<< "$1" | sed -n "s/^$2=//p"; }
 
 declare -A fps rss digests
 export SOURCE_DATE_EPOCH=1700000000
+# per_round[KEY] collects every round's frames/s, so that each round's own ratios can be
+# printed too (adjacent runs see the same neighbours; the best rounds of two runs may not).
+declare -A per_round
 # keep_best KEY FPS RSS: keeps the round with the most frames/s, and the largest peak RSS.
 keep_best() {
+  per_round[$1]="${per_round[$1]:-} $2"
   if [[ -z "${fps[$1]:-}" ]] || awk -v a="$2" -v b="${fps[$1]}" 'BEGIN { exit !(a > b) }'; then fps[$1]="$2"; fi
   if [[ -z "${rss[$1]:-}" ]] || (( $3 > ${rss[$1]} )); then rss[$1]="$3"; fi
 }
@@ -217,6 +222,21 @@ if [[ -n "$peer_u" ]]; then
   printf '| unconstrained | %.0f | %s | %s |\n' "$peer_u" "$(ratio "${fps[b$first]}" "$peer_u")" "$(ratio "${fps[b$last]}" "$peer_u")"
   printf '| feet contacts (solve %.1f frames/s, extrapolated) | %.0f | %s | %s |\n' "$peer_solve" "$peer_c" \
     "$(ratio "${fps[c$first]}" "$peer_c")" "$(ratio "${fps[c$last]}" "$peer_c")"
+fi
+if [[ $repeat -gt 1 ]]; then
+  echo
+  echo "== each round's own ratios (its (b) over its (a), its (c) and (d) over its (b)), and their median"
+  for t in $threads_list; do
+    for pair in "b a" "c b" "d b"; do
+      read -r num den <<< "$pair"
+      read -r -a rn <<< "${per_round[$num$t]}"
+      read -r -a rd <<< "${per_round[$den$t]}"
+      ratios=""
+      for i in "${!rn[@]}"; do ratios="$ratios $(ratio "${rn[$i]}" "${rd[$i]}")"; done
+      median="$(tr ' ' '\n' <<< "$ratios" | grep . | sort -g | awk '{ v[NR] = $1 } END { if (NR % 2) print v[(NR + 1) / 2]; else printf "%.2f", (v[NR / 2] + v[NR / 2 + 1]) / 2 }')"
+      echo "($num)/($den) at $t thread(s): rounds$ratios; median $median"
+    done
+  done
 fi
 echo
 echo "== determinism: each run's archive over rounds x thread counts (SOURCE_DATE_EPOCH set)"

@@ -15,10 +15,12 @@
 // (the job default, as the end-to-end contacts run), hard (as
 // configs/jobs/feet_cmu_walk.toml), or soft without the limb start (the plain
 // warm-started LM, for the ratio in the same run); warm starts within 256-frame chunks;
-// items = constrained frames.
+// items = constrained frames; on one worker thread (per-core figures).
 #include <benchmark/benchmark.h>
 
 #include <memory>
+
+#include <tbb/global_control.h>
 
 #include "bench/bench_clip.h"
 #include "engine/constraints/contact_detection.h"
@@ -133,6 +135,10 @@ void BM_SolveFrame(benchmark::State& state) {
 }
 
 void BM_RefineClipFeet(benchmark::State& state) {
+  // One worker: refine_clip runs its chunks in a parallel_for, and the time reported is the
+  // calling thread's, so with the default arena half of the work (on the second core) did
+  // not show (session 10's figures: 2 cores' work per main-thread second).
+  const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
   static std::unique_ptr<SolveCase> c;
   static std::unique_ptr<ClipConstraints> all;
   if (!c) {

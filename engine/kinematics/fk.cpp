@@ -148,20 +148,15 @@ Status forward_kinematics_batched(const Skeleton& skeleton, const Motion& motion
     }
     detail::soa_fk_block<double, L>(n, skeleton.parents().data(), local.data(), trans.data(), global.data(),
                                     pos.data());
-    // SoA -> AoS.
+    // SoA -> AoS: positions of a full block by shuffles, everything else element-wise.
+    bool positions_done = false;
 #if defined(__AVX2__)
-    if (full) {
+    if (full && !out_pos.empty()) {
       const size_t o = static_cast<size_t>(b) * nu;
-      for (int j = 0; j < n; ++j) {
-        const auto ju = static_cast<size_t>(j);
-        if (!out_global.empty())
-          for (int l = 0; l < L; ++l)
-            out_global[o + static_cast<size_t>(l) * nu + ju] = Quat(global[ju].w[l], global[ju].x[l], global[ju].y[l], global[ju].z[l]);
-        if (!out_pos.empty())
-          lanes_to_positions(pos[ju], out_pos[o + ju], out_pos[o + nu + ju], out_pos[o + 2 * nu + ju],
-                             out_pos[o + 3 * nu + ju]);
-      }
-      continue;
+      for (size_t ju = 0; ju < nu; ++ju)
+        lanes_to_positions(pos[ju], out_pos[o + ju], out_pos[o + nu + ju], out_pos[o + 2 * nu + ju],
+                           out_pos[o + 3 * nu + ju]);
+      positions_done = true;
     }
 #endif
     for (int l = 0; l < lanes; ++l) {
@@ -170,7 +165,7 @@ Status forward_kinematics_batched(const Skeleton& skeleton, const Motion& motion
         const auto ju = static_cast<size_t>(j);
         if (!out_global.empty())
           out_global[o + ju] = Quat(global[ju].w[l], global[ju].x[l], global[ju].y[l], global[ju].z[l]);
-        if (!out_pos.empty()) out_pos[o + ju] = Vec3(pos[ju].x[l], pos[ju].y[l], pos[ju].z[l]);
+        if (!out_pos.empty() && !positions_done) out_pos[o + ju] = Vec3(pos[ju].x[l], pos[ju].y[l], pos[ju].z[l]);
       }
     }
   }

@@ -217,29 +217,25 @@ Result<ArchiveReader> ArchiveReader::open(const std::string& path) {
   reader.file_ = H5Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Kind::kFile);
   if (!reader.file_) return h5::hdf5_error(root, "cannot open archive");
   MOTIONMILL_RETURN_IF_ERROR(schema::check_schema(reader.file_.get(), path));
-  // The top-level groups must list (clip_names() and the others return lists, not errors):
-  // a group damaged by an interrupted write is an error here, not an empty archive.
-  for (const char* group : {"clips", "skeletons", "failures"}) {
-    if (!h5::link_exists(reader.file_.get(), group)) continue;
+  // The top-level groups are listed once, here: a group damaged by an interrupted write is
+  // an error of open, not an archive that seems empty (clip_names() and the others return
+  // lists, not errors), and a dense group's listing (a child process) is not made twice.
+  const auto list = [&](const char* group, std::vector<std::string>& names) -> Status {
+    if (!h5::link_exists(reader.file_.get(), group)) return {};
     const h5::Where where{path, std::string("/") + group};
     MOTIONMILL_ASSIGN_OR_RETURN(H5Handle g, h5::open_group(reader.file_.get(), group, where));
-    MOTIONMILL_RETURN_IF_ERROR(h5::child_names(g.get(), where).status());
-  }
+    MOTIONMILL_ASSIGN_OR_RETURN(names, h5::child_names(g.get(), where));
+    return {};
+  };
+  MOTIONMILL_RETURN_IF_ERROR(list("clips", reader.clip_names_));
+  MOTIONMILL_RETURN_IF_ERROR(list("skeletons", reader.skeleton_names_));
+  MOTIONMILL_RETURN_IF_ERROR(list("failures", reader.failure_names_));
   return reader;
 }
 
-std::vector<std::string> ArchiveReader::group_members(const std::string& group) const {
-  const h5::Where where{path_, "/" + group};
-  if (!file_ || !h5::link_exists(file_.get(), group)) return {};
-  Result<H5Handle> g = h5::open_group(file_.get(), group, where);
-  if (!g.ok()) return {};
-  Result<std::vector<std::string>> names = h5::child_names(g->get(), where);
-  return names.ok() ? std::move(names).value() : std::vector<std::string>();
-}
+std::vector<std::string> ArchiveReader::clip_names() const { return clip_names_; }
 
-std::vector<std::string> ArchiveReader::clip_names() const { return group_members("clips"); }
-
-std::vector<std::string> ArchiveReader::skeleton_names() const { return group_members("skeletons"); }
+std::vector<std::string> ArchiveReader::skeleton_names() const { return skeleton_names_; }
 
 Result<Skeleton> ArchiveReader::read_skeleton(const std::string& name) const {
   const h5::Where where{path_, "/skeletons/" + name};
@@ -261,7 +257,7 @@ Result<ClipRecord> ArchiveReader::read_clip(const std::string& name) const {
 
 std::vector<FailureRecord> ArchiveReader::failures() const {
   std::vector<FailureRecord> out;
-  for (const std::string& name : group_members("failures")) {
+  for (const std::string& name : failure_names_) {
     const h5::Where where{path_, "/failures/" + name};
     FailureRecord record;
     record.clip = name;

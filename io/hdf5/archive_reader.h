@@ -26,9 +26,9 @@ class ArchiveReader {
 
   const std::string& path() const { return path_; }
 
-  // Names of the groups under /clips (complete or not), sorted.
+  // Names of the groups under /clips (complete or not), sorted, as open() found them.
   std::vector<std::string> clip_names() const;
-  // Names of the groups under /skeletons, sorted.
+  // Names of the groups under /skeletons, sorted, as open() found them.
   std::vector<std::string> skeleton_names() const;
 
   // /skeletons/<name>; Skeleton::name() is <name>.
@@ -49,10 +49,11 @@ class ArchiveReader {
 
  private:
   ArchiveReader() = default;
-  std::vector<std::string> group_members(const std::string& group) const;
 
   std::string path_;
   H5Handle file_;
+  // Members of /clips, /skeletons and /failures, sorted, listed by open().
+  std::vector<std::string> clip_names_, skeleton_names_, failure_names_;
 };
 
 }  // namespace motionmill::io

@@ -15,6 +15,7 @@
 #include "engine/metrics/retarget_metrics.h"
 #include "engine/retarget/transfer.h"
 #include "engine/rig/mapping.h"
+#include "engine/rig/rig_inference.h"
 #include "engine/skeleton/measure.h"
 #include "engine/solver/refine_clip.h"
 #include "engine/solver/solve_frame.h"
@@ -181,7 +182,8 @@ void add_constraint_summaries(const Skeleton& target, const ClipConstraints& cc,
 RetargetPipeline::RetargetPipeline(PipelineOptions options) : options_(std::move(options)) {}
 
 Result<const RetargetPipeline::PlanEntry*> RetargetPipeline::plan_for(const Skeleton& reference,
-                                                                      const Motion& motion) const {
+                                                                      const Motion& motion,
+                                                                      std::vector<std::string>& notes) const {
   const bool per_clip = options_.retarget.reference_neutral_first_frame;
   std::lock_guard<std::mutex> lock(mutex_);
   if (!per_clip) {
@@ -191,25 +193,53 @@ Result<const RetargetPipeline::PlanEntry*> RetargetPipeline::plan_for(const Skel
   }
   auto entry = std::make_unique<PlanEntry>();
   entry->reference = reference;
-  const Rig* source_rig = options_.source_rig ? &*options_.source_rig : nullptr;
-  const Rig* target_rig = nullptr;
+  // A side given without a rig may still follow a known preset's names (rig_inference.h).
+  const Rig* given_source = options_.source_rig ? &*options_.source_rig : nullptr;
+  std::optional<InferredRig> inferred_source;
+  if (!given_source) inferred_source = infer_rig(reference, options_.known_rigs);
+  const Rig* source_names = given_source ? given_source : inferred_source ? &inferred_source->rig : nullptr;
+
+  std::optional<Result<JointMapping>> mapping;
   if (options_.target.skeleton) {
     entry->target = std::make_unique<Skeleton>(*options_.target.skeleton);
     entry->target_name = options_.target.name;
-    target_rig = options_.target.rig ? &*options_.target.rig : nullptr;
+    const Rig* given_target = options_.target.rig ? &*options_.target.rig : nullptr;
+    std::optional<InferredRig> inferred_target;
+    if (!given_target) inferred_target = infer_rig(*entry->target, options_.known_rigs);
+    const Rig* target_names = given_target ? given_target : inferred_target ? &inferred_target->rig : nullptr;
+    if (target_names) entry->target_rig = *target_names;
+    mapping = map_joints(reference, given_source, *entry->target, given_target);
+    // The inferred presets pair the two bodies when they map more target joints than the
+    // rigs as given (or the names alone): two rigs of one family keep their identical names,
+    // fingers and all; two families pair through canonical keys.
+    if (source_names && target_names && (inferred_source || inferred_target)) {
+      Result<JointMapping> through = map_joints(reference, source_names, *entry->target, target_names);
+      if (through.ok() && (!mapping->ok() || through->num_mapped() > (*mapping)->num_mapped())) {
+        const auto side = [](const Rig* rig, const std::optional<InferredRig>& inferred) {
+          return inferred ? "inferred " + inferred->describe() : "given " + rig->name;
+        };
+        notes.push_back("joints paired through rig presets (reference: " + side(source_names, inferred_source) +
+                        "; target: " + side(target_names, inferred_target) + "), " +
+                        std::to_string(through->num_mapped()) + " target joints mapped; give a rig to choose another");
+        mapping = std::move(through);
+      }
+    }
   } else {
     const ScaleSpec spec = options_.target.scale.value_or(ScaleSpec{});
-    MOTIONMILL_ASSIGN_OR_RETURN(Skeleton scaled, scale_skeleton(entry->reference, source_rig, spec));
+    MOTIONMILL_ASSIGN_OR_RETURN(Skeleton scaled, scale_skeleton(entry->reference, source_names, spec));
+    if (inferred_source && !spec.entries.empty())
+      notes.push_back("scale groups resolved through rig preset inferred from joint names: " +
+                      inferred_source->describe());
     entry->target = std::make_unique<Skeleton>(std::move(scaled));
     // One archive skeleton per distinct scaled body, named by its content: a name taken
     // from the order plans are made would depend on thread scheduling, and a resumed run
     // or another shard would give the same name to a different body (merge/resume fail).
     entry->target_name = options_.target.name + "_" + skeleton_fingerprint(*entry->target);
-    target_rig = source_rig;  // same names as the reference
+    if (source_names) entry->target_rig = *source_names;  // same names as the reference
+    mapping = map_joints(entry->reference, given_source, *entry->target, given_source);
   }
-  MOTIONMILL_ASSIGN_OR_RETURN(JointMapping mapping,
-                              map_joints(entry->reference, source_rig, *entry->target, target_rig));
-  MOTIONMILL_ASSIGN_OR_RETURN(entry->plan, build_plan(entry->reference, *entry->target, std::move(mapping),
+  if (!mapping->ok()) return std::move(*mapping).take_status();
+  MOTIONMILL_ASSIGN_OR_RETURN(entry->plan, build_plan(entry->reference, *entry->target, std::move(*mapping).value(),
                                                        options_.retarget, &motion));
   plans_.push_back(std::move(entry));
   return plans_.back().get();
@@ -227,13 +257,14 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
 
   MOTIONMILL_RETURN_IF_ERROR(validate_motion(clip.skeleton, clip.motion));
 
-  Result<const PlanEntry*> entry_or = plan_for(clip.skeleton, clip.motion);
+  std::vector<std::string> notes;
+  Result<const PlanEntry*> entry_or = plan_for(clip.skeleton, clip.motion, notes);
   if (!entry_or.ok()) return fail(std::move(entry_or).take_status());
+  for (const std::string& n : notes) out.warnings.push_back(clip.task.source + ": note: " + n);
   const PlanEntry& entry = **entry_or;
   const RetargetPlan& plan = entry.plan;
   const Skeleton& target = *entry.target;
-  const Rig* target_rig = options_.target.skeleton ? (options_.target.rig ? &*options_.target.rig : nullptr)
-                                                   : (options_.source_rig ? &*options_.source_rig : nullptr);
+  const Rig* target_rig = entry.target_rig ? &*entry.target_rig : nullptr;
   out.target = entry.target.get();
   out.skeleton_name = entry.target_name;
 

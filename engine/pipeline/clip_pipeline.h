@@ -52,6 +52,8 @@ struct PipelineOptions {
   RetargetOptions retarget;
   std::optional<Rig> source_rig;
   TargetSpecification target;
+  // Presets a side without a rig is matched against (rig_inference.h); empty: none.
+  std::vector<Rig> known_rigs;
   ContactRequest contacts;
   std::vector<ConstraintRequest> constraints;
   SolverOptions solver;
@@ -73,9 +75,12 @@ class RetargetPipeline final : public ClipProcessor {
     Skeleton reference;
     std::unique_ptr<Skeleton> target;
     std::string target_name;
+    std::optional<Rig> target_rig;  // the target's name map: given, or inferred
     RetargetPlan plan;
   };
-  Result<const PlanEntry*> plan_for(const Skeleton& reference, const Motion& motion) const;
+  // The plan for this reference skeleton; a new plan's notes (rigs inferred) go to `notes`.
+  Result<const PlanEntry*> plan_for(const Skeleton& reference, const Motion& motion,
+                                    std::vector<std::string>& notes) const;
 
   PipelineOptions options_;
   mutable std::mutex mutex_;

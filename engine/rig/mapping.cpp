@@ -73,17 +73,16 @@ std::string_view unqualified(std::string_view name) {
   return colon == std::string_view::npos ? name : name.substr(colon + 1);
 }
 
-// The joints a rig entry may name: its exact name, else every joint whose name matches it
-// once both lose their namespace prefix (exporters number the prefix per character:
-// mixamorig:, mixamorig1:, ...).
-std::vector<JointIndex> rig_joint_candidates(const Skeleton& skeleton, const std::string& name) {
+}  // namespace
+
+// Exporters number the namespace prefix per character: mixamorig:, mixamorig1:, ...
+std::vector<JointIndex> rig_entry_joints(const Skeleton& skeleton, const std::string& name) {
   if (const std::optional<JointIndex> j = skeleton.find(name)) return {*j};
   std::vector<JointIndex> out;
   for (JointIndex j = 0; j < skeleton.num_joints(); ++j)
     if (unqualified(skeleton.joint_name(j)) == unqualified(name)) out.push_back(j);
   return out;
 }
-}  // namespace
 
 Result<std::vector<std::pair<std::string, JointIndex>>> canonical_joints(const Skeleton& skeleton,
                                                                           const Rig* rig) {
@@ -100,7 +99,7 @@ Result<std::vector<std::pair<std::string, JointIndex>>> canonical_joints(const S
     ctx.dataset = "map." + key;
     if (!seen.emplace(key, out.size()).second)
       return Status(ErrorCode::kConfig, "rig \"" + rig->name + "\": key " + key + " is listed twice", ctx);
-    const std::vector<JointIndex> found = rig_joint_candidates(skeleton, joint_name);
+    const std::vector<JointIndex> found = rig_entry_joints(skeleton, joint_name);
     if (found.empty())
       return Status(ErrorCode::kNotFound,
                     "rig \"" + rig->name + "\": " + key + " = \"" + joint_name + "\": no such joint in skeleton \"" +

@@ -59,6 +59,11 @@ Result<std::vector<std::pair<std::string, JointIndex>>> canonical_joints(const S
 std::vector<std::string> closest_names(std::string_view name, std::span<const std::string> candidates,
                                        int max = 3);
 
+// The joints a rig entry names: its exact joint, else every joint whose name matches it once
+// both lose their namespace prefix ("mixamorig:Hips" finds "mixamorig1:Hips" or "Hips").
+// One element: the entry names that joint; none or several: it names none.
+std::vector<JointIndex> rig_entry_joints(const Skeleton& skeleton, const std::string& joint_name);
+
 // Levenshtein distance, case-insensitive.
 int edit_distance(std::string_view a, std::string_view b);
 

@@ -101,6 +101,8 @@ RunSummary run_library(const ClipSource& source, const ClipProcessor& processor,
                     if (done.ok()) {
                       item->outcome.clip = std::move(done).value();
                       item->outcome.clip.seconds.read = read_seconds;
+                      // The processor's warnings begin with the reader's and add its own.
+                      item->outcome.warnings = std::move(item->outcome.clip.warnings);
                     } else {
                       item->outcome.error = std::move(done).take_status();
                     }

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "io/bvh/bvh_reader.h"
+#include "io/config/builtin_rigs.h"
 #include "io/config/rig_file.h"
 #include "io/config/skeleton_file.h"
 
@@ -65,6 +66,7 @@ Result<PreparedJob> prepare_job(const JobSpec& job) {
     out.source.topology_path = job.source.skeleton;
   }
   MOTIONMILL_ASSIGN_OR_RETURN(p.target, load_target(job.target, p.source_rig));
+  MOTIONMILL_ASSIGN_OR_RETURN(p.known_rigs, builtin_rigs());
 
   p.retarget.rest_alignment =
       job.retarget.rest_alignment == "none" ? RestAlignment::kNone : RestAlignment::kBoneDirection;

@@ -5,9 +5,11 @@
 #include <sstream>
 
 #include "engine/math/euler.h"
+#include "engine/rig/rig_inference.h"
 #include "engine/skeleton/measure.h"
 #include "io/bvh/bvh_reader.h"
 #include "io/bvh/bvh_up_axis.h"
+#include "io/config/builtin_rigs.h"
 #include "io/hdf5/archive_summary.h"
 #include "tools/motionmill/commands.h"
 #include "tools/motionmill/run_support.h"
@@ -54,6 +56,11 @@ int inspect_bvh(const std::string& path) {
     std::printf("  rest pose does not stand along the up axis; leg length (bone lengths): %.6g (file units)\n",
                 leg_length(s));
   }
+  // The preset a run without a rig would pair this file through (rig_inference.h).
+  Result<std::vector<Rig>> known = io::builtin_rigs();
+  const std::optional<InferredRig> rig = known.ok() ? infer_rig(s, *known) : std::nullopt;
+  std::printf("  rig (inferred from joint names): %s\n",
+              rig ? rig->describe().c_str() : "none of the shipped presets (give a rig file)");
   if (bvh->motion.has_joint_translations()) {
     std::printf("  per-frame translations on:");
     for (JointIndex j = 0; j < s.num_joints(); ++j)

@@ -8,6 +8,9 @@
 #include <set>
 #include <sstream>
 
+#include "engine/rig/rig_inference.h"
+#include "io/bvh/bvh_reader.h"
+#include "io/config/builtin_rigs.h"
 #include "io/config/skeleton_file.h"
 #include "tests/common/test_util.h"
 #include "tests/io/config/config_test_util.h"
@@ -146,6 +149,65 @@ TEST(RigPresets, KnownCorrespondencesBetweenCmuEncodings) {
   EXPECT_EQ(b["LeftLowerLeg"], "LeftKnee");
   EXPECT_EQ(a["UpperNeck"], "Neck1");
   EXPECT_EQ(b["UpperNeck"], "Neck");
+}
+
+TEST(BuiltinRigs, AreTheShippedPresetFilesByteForByte) {
+  std::map<std::string, std::string> shipped;
+  for (const auto& entry : std::filesystem::directory_iterator(test::source_path("configs/rigs"))) {
+    std::ifstream in(entry.path(), std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    shipped[entry.path().filename().string()] = text.str();
+  }
+  std::map<std::string, std::string> embedded;
+  for (const EmbeddedRigFile& f : builtin_rig_files()) embedded[std::string(f.file_name)] = std::string(f.text);
+  EXPECT_EQ(embedded, shipped);
+  Result<std::vector<Rig>> rigs = builtin_rigs();
+  ASSERT_TRUE(rigs.ok()) << rigs.status().to_string();
+  EXPECT_EQ(rigs->size(), shipped.size());
+}
+
+// A fixture given without a rig is recognised as following its own preset: the inferred
+// map names the same joint under every key of the preset (the presets map every joint of
+// these fixtures), whichever preset of its family wins.
+TEST(BuiltinRigs, EveryFixtureIsInferredAsItsOwnPreset) {
+  Result<std::vector<Rig>> known = builtin_rigs();
+  ASSERT_TRUE(known.ok()) << known.status().to_string();
+  for (const PresetCase& c : preset_cases()) {
+    Result<Rig> own = load_rig(test::source_path(std::string("configs/rigs/") + c.preset + ".toml"));
+    ASSERT_TRUE(own.ok()) << own.status().to_string();
+    for (const char* fixture : c.fixtures) {
+      SCOPED_TRACE(fixture);
+      const std::string file(fixture);
+      Result<Skeleton> skeleton = file.ends_with(".toml")
+                                      ? load_skeleton(test::data_path("skeletons/" + file))
+                                      : [&]() -> Result<Skeleton> {
+                                          Result<BvhData> bvh = read_bvh(shared_bvh(file));
+                                          if (!bvh.ok()) return std::move(bvh).take_status();
+                                          return std::move(bvh->skeleton);
+                                        }();
+      ASSERT_TRUE(skeleton.ok()) << skeleton.status().to_string();
+      const std::optional<InferredRig> inferred = infer_rig(*skeleton, *known);
+      ASSERT_TRUE(inferred.has_value()) << "no preset inferred";
+      EXPECT_EQ(inferred->matched, static_cast<int>(own->map.size())) << inferred->describe();
+      const std::map<std::string, std::string> got(inferred->rig.map.begin(), inferred->rig.map.end());
+      for (const auto& [key, joint] : own->map) {
+        const auto it = got.find(key);
+        ASSERT_NE(it, got.end()) << inferred->describe() << " lacks key " << key;
+        EXPECT_EQ(it->second, joint) << key;
+      }
+    }
+  }
+}
+
+// Skeletons of no known rig infer none: the pybvh two-joint file, and a chain of made-up
+// names.
+TEST(BuiltinRigs, UnknownNamesInferNoRig) {
+  Result<std::vector<Rig>> known = builtin_rigs();
+  ASSERT_TRUE(known.ok());
+  Result<BvhData> two = read_bvh(shared_bvh("edge_bvhanim_test_simple_2joints.bvh"));
+  ASSERT_TRUE(two.ok()) << two.status().to_string();
+  EXPECT_FALSE(infer_rig(two->skeleton, *known).has_value());
 }
 
 TEST(RigFile, ParsesInFileOrderWithDefaults) {

@@ -112,6 +112,7 @@ TEST(CliInspect, BvhShowsJointsFramesFpsAndUpAxis) {
   EXPECT_NE(r.out.find("frames: " + std::to_string(bvh->motion.num_frames())), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("fps"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("up axis (guessed): +y"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("rig (inferred from joint names): cmu (31 of 31 entries)"), std::string::npos) << r.out;
   for (JointIndex j = 0; j < bvh->skeleton.num_joints(); ++j)
     EXPECT_NE(r.out.find(bvh->skeleton.joint_name(j)), std::string::npos) << bvh->skeleton.joint_name(j);
   EXPECT_TRUE(r.err.empty()) << r.err;
@@ -207,6 +208,61 @@ TEST(CliRetarget, CrossRigOntoAnotherBvhKeepsBoneLengths) {
       worst = std::max(worst, std::abs(len - target->offset(j).norm()));
     }
   EXPECT_LT(worst, 1e-4 * skeleton_height(*target));
+}
+
+// The same two files without rigs: each side's names are recognised as a shipped preset's
+// (cmu_adcmu, cmu), so the run pairs the bodies as the explicit rigs do, to the bit, and
+// says so. Joint names alone would pair the adcmu "LeftShoulder" (an upper arm) with the
+// cgspeed "LeftShoulder" (a clavicle).
+TEST(CliRetarget, WithoutRigsTheShippedPresetsAreInferredFromJointNames) {
+  TempDir dir;
+  const std::string jj = data_path("bvh/cmu_14_14_jumpingjacks_30fps_adcmu.bvh");
+  const std::string walk = data_path("bvh/cmu_12_01_walk_cgspeed.bvh");
+  const std::vector<std::string> given = {"retarget", jj, "-o", dir / "given.h5", "--target-bvh", walk,
+                                          "--source-rig", source_path("configs/rigs/cmu_adcmu.toml"),
+                                          "--target-rig-map", source_path("configs/rigs/cmu.toml")};
+  const std::vector<std::string> inferred = {"retarget", jj, "-o", dir / "inferred.h5", "--target-bvh", walk};
+  const CliResult g = run_cli(given), i = run_cli(inferred);
+  ASSERT_EQ(g.exit_code, 0) << describe(given, g);
+  ASSERT_EQ(i.exit_code, 0) << describe(inferred, i);
+  EXPECT_NE(i.err.find("note: joints paired through rig presets (reference: inferred cmu_adcmu (31 of 31 "
+                       "entries); target: inferred cmu"),
+            std::string::npos)
+      << i.err;
+  EXPECT_EQ(g.err.find("note:"), std::string::npos) << "explicit rigs need no note: " << g.err;
+  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "given.h5");
+  Result<io::ArchiveReader> b = io::ArchiveReader::open(dir / "inferred.h5");
+  ASSERT_TRUE(a.ok() && b.ok());
+  Result<io::ClipRecord> ca = a->read_clip("cmu_14_14_jumpingjacks_30fps_adcmu");
+  Result<io::ClipRecord> cb = b->read_clip("cmu_14_14_jumpingjacks_30fps_adcmu");
+  ASSERT_TRUE(ca.ok() && cb.ok());
+  EXPECT_EQ(clip_difference(*ca, *cb), "");
+  EXPECT_LT(metric(*cb, "mean_direction_error_deg"), 1e-6);
+}
+
+// Scale groups need canonical names: a file of a known rig has them without a rig file.
+TEST(CliRetarget, ScaleGroupsWorkOnAKnownRigWithoutARigFile) {
+  TempDir dir;
+  const std::string jj = data_path("bvh/cmu_14_14_jumpingjacks_30fps_adcmu.bvh");
+  const std::vector<std::string> args = {"retarget", jj, "-o", dir / "legs.h5", "--scale", "legs=1.25"};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  EXPECT_NE(r.err.find("scale groups resolved through rig preset inferred from joint names: cmu_adcmu"),
+            std::string::npos)
+      << r.err;
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(dir / "legs.h5");
+  ASSERT_TRUE(reader.ok());
+  Result<io::ClipRecord> clip = reader->read_clip("cmu_14_14_jumpingjacks_30fps_adcmu");
+  ASSERT_TRUE(clip.ok());
+  Result<Skeleton> target = reader->read_skeleton(clip->skeleton);
+  Result<io::BvhData> source = io::read_bvh(jj);
+  ASSERT_TRUE(target.ok() && source.ok());
+  // The knees' and ankles' offsets (the thigh and shin bones) grow by 1.25; the arms do not.
+  for (const char* joint : {"LeftKnee", "LeftAnkle", "RightKnee", "RightAnkle", "LeftElbow"}) {
+    const JointIndex t = *target->find(joint), s = *source->skeleton.find(joint);
+    const double factor = std::string(joint) == "LeftElbow" ? 1.0 : 1.25;
+    EXPECT_NEAR(target->offset(t).norm(), factor * source->skeleton.offset(s).norm(), 1e-5) << joint;
+  }
 }
 
 // Joint positions (.npy and .csv) with a topology file: Algorithm 1 then the transfer.

@@ -209,21 +209,28 @@ Result<const RetargetPipeline::PlanEntry*> RetargetPipeline::plan_for(const Skel
     const Rig* target_names = given_target ? given_target : inferred_target ? &inferred_target->rig : nullptr;
     if (target_names) entry->target_rig = *target_names;
     mapping = map_joints(reference, given_source, *entry->target, given_target);
-    // The inferred presets pair the two bodies when they map more target joints than the
-    // rigs as given (or the names alone): two rigs of one family keep their identical names,
-    // fingers and all; two families pair through canonical keys.
-    if (source_names && target_names && (inferred_source || inferred_target)) {
-      Result<JointMapping> through = map_joints(reference, source_names, *entry->target, target_names);
-      if (through.ok() && (!mapping->ok() || through->num_mapped() > (*mapping)->num_mapped())) {
-        const auto side = [](const Rig* rig, const std::optional<InferredRig>& inferred) {
-          return inferred ? "inferred " + inferred->describe() : "given " + rig->name;
-        };
-        notes.push_back("joints paired through rig presets (reference: " + side(source_names, inferred_source) +
-                        "; target: " + side(target_names, inferred_target) + "), " +
-                        std::to_string(through->num_mapped()) + " target joints mapped; give a rig to choose another");
-        mapping = std::move(through);
-      }
+    // An inferred preset pairs the two bodies when it maps more target joints than the rigs
+    // as given (or the names alone): two rigs of one family keep their identical names,
+    // fingers and all; two families pair through canonical keys; a file of canonical names
+    // pairs with a preset's keys on the other side.
+    const auto side = [](const Rig* rig, const std::optional<InferredRig>& inferred) {
+      if (rig == nullptr) return std::string("joint names");
+      return inferred ? "inferred " + inferred->describe() : "given " + rig->name;
+    };
+    const std::pair<const Rig*, const Rig*> candidates[] = {
+        {source_names, target_names}, {source_names, given_target}, {given_source, target_names}};
+    std::string pairing;
+    for (const auto& [s, t] : candidates) {
+      if ((s == given_source && t == given_target) || (s == nullptr && t == nullptr)) continue;
+      Result<JointMapping> through = map_joints(reference, s, *entry->target, t);
+      if (!through.ok() || (mapping->ok() && through->num_mapped() <= (*mapping)->num_mapped())) continue;
+      pairing = "joints paired through rig presets (reference: " +
+                side(s, s == given_source ? std::nullopt : inferred_source) +
+                "; target: " + side(t, t == given_target ? std::nullopt : inferred_target) + "), " +
+                std::to_string(through->num_mapped()) + " target joints mapped; give a rig to choose another";
+      mapping = std::move(through);
     }
+    if (!pairing.empty()) notes.push_back(std::move(pairing));
   } else {
     const ScaleSpec spec = options_.target.scale.value_or(ScaleSpec{});
     MOTIONMILL_ASSIGN_OR_RETURN(Skeleton scaled, scale_skeleton(entry->reference, source_names, spec));

@@ -10,7 +10,9 @@
 #include "engine/kinematics/fk.h"
 #include "engine/skeleton/measure.h"
 #include "io/bvh/bvh_reader.h"
+#include "io/bvh/bvh_writer.h"
 #include "io/hdf5/archive_reader.h"
+#include "tests/engine/retarget/humanoid_fixture.h"
 #include "tests/tools/cli/archive_compare.h"
 #include "tests/tools/cli/e2e_jobs.h"
 #include "tests/tools/cli/run_cli.h"
@@ -238,6 +240,31 @@ TEST(CliRetarget, WithoutRigsTheShippedPresetsAreInferredFromJointNames) {
   ASSERT_TRUE(ca.ok() && cb.ok());
   EXPECT_EQ(clip_difference(*ca, *cb), "");
   EXPECT_LT(metric(*cb, "mean_direction_error_deg"), 1e-6);
+}
+
+// A file whose joints carry the canonical names themselves pairs with a body of a known
+// rig (the Mixamo layout) as if that rig had been given: the same archive, to the bit.
+TEST(CliRetarget, CanonicalNamesPairWithAnInferredPresetsKeys) {
+  TempDir dir;
+  const Skeleton humanoid = make_humanoid();
+  const std::string source = dir / "canonical.bvh";
+  ASSERT_TRUE(io::write_bvh(source, humanoid, make_humanoid_motion(humanoid, 7, 40), {}).ok());
+  const std::string mixamo = data_path("skeletons/mixamo_layout.toml");
+  const std::vector<std::string> given = {"retarget", source, "-o", dir / "given.h5", "--target-skeleton", mixamo,
+                                          "--target-rig-map", source_path("configs/rigs/mixamo.toml")};
+  const std::vector<std::string> inferred = {"retarget", source, "-o", dir / "inferred.h5", "--target-skeleton",
+                                             mixamo};
+  const CliResult g = run_cli(given), i = run_cli(inferred);
+  ASSERT_EQ(g.exit_code, 0) << describe(given, g);
+  ASSERT_EQ(i.exit_code, 0) << describe(inferred, i);
+  EXPECT_NE(i.err.find("(reference: joint names; target: inferred mixamo ("), std::string::npos) << i.err;
+  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "given.h5");
+  Result<io::ArchiveReader> b = io::ArchiveReader::open(dir / "inferred.h5");
+  ASSERT_TRUE(a.ok() && b.ok());
+  Result<io::ClipRecord> ca = a->read_clip("canonical");
+  Result<io::ClipRecord> cb = b->read_clip("canonical");
+  ASSERT_TRUE(ca.ok() && cb.ok()) << ca.status().to_string() << cb.status().to_string();
+  EXPECT_EQ(clip_difference(*ca, *cb), "");
 }
 
 // Scale groups need canonical names: a file of a known rig has them without a rig file.

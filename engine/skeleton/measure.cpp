@@ -14,9 +14,50 @@ std::vector<Vec3> rest_points_with_end_sites(const Skeleton& s) {
   return pts;
 }
 
+namespace {
+JointIndex first_branching(const Skeleton& s, JointIndex j) {
+  while (s.children(j).size() == 1) j = s.children(j)[0];
+  return j;
+}
+
+// Joints in each joint's subtree, itself included (parents come before their children).
+std::vector<int> subtree_sizes(const Skeleton& s) {
+  std::vector<int> n(static_cast<size_t>(s.num_joints()), 1);
+  for (JointIndex j = s.num_joints() - 1; j > 0; --j) n[static_cast<size_t>(s.parent(j))] += n[static_cast<size_t>(j)];
+  return n;
+}
+
+// Whether two children of j look like a left and a right leg by topology alone: as many
+// joints below each (at least a knee and an ankle), and chains of about one length.
+bool mirrored_pair_below(const Skeleton& s, const std::vector<int>& size, JointIndex j) {
+  const std::span<const JointIndex> c = s.children(j);
+  for (size_t a = 0; a < c.size(); ++a)
+    for (size_t b = a + 1; b < c.size(); ++b) {
+      const int na = size[static_cast<size_t>(c[a])];
+      if (na < 3 || na != size[static_cast<size_t>(c[b])]) continue;
+      const double la = s.offset(c[a]).norm() + longest_chain_below(s, c[a]);
+      const double lb = s.offset(c[b]).norm() + longest_chain_below(s, c[b]);
+      if (la > 0.0 && lb > 0.0 && std::abs(la - lb) <= 0.25 * std::max(la, lb)) return true;
+    }
+  return false;
+}
+}  // namespace
+
 JointIndex pelvis_joint(const Skeleton& s) {
-  JointIndex j = 0;
-  while (s.num_joints() > 0 && s.children(j).size() == 1) j = s.children(j)[0];
+  if (s.num_joints() == 0) return 0;
+  const JointIndex j = first_branching(s, 0);
+  const std::vector<int> size = subtree_sizes(s);
+  if (mirrored_pair_below(s, size, j)) return j;
+  // Helper joints beside the body at its top (Unreal's ik_foot_root and ik_hand_root
+  // under `root`, props): when one branch holds three quarters of the joints and the legs
+  // hang from it, its first branching joint is the pelvis. (A body's spine, arms and head
+  // hold less than that beside two legs, unless it has fingers.)
+  const int below = size[static_cast<size_t>(j)] - 1;
+  for (const JointIndex c : s.children(j)) {
+    if (4 * size[static_cast<size_t>(c)] < 3 * below) continue;
+    const JointIndex k = first_branching(s, c);
+    if (mirrored_pair_below(s, size, k)) return k;
+  }
   return j;
 }
 

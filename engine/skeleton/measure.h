@@ -15,6 +15,10 @@ std::vector<Vec3> rest_points_with_end_sites(const Skeleton& skeleton);
 
 // The pelvis: walking down from the root through single-child joints, the first joint
 // with two or more children (the root itself for most rigs; Hips below a static root).
+// When that joint has no two mirrored branches (as many joints each, at least 3, chains
+// within 25%) but one branch holds at least 75% of the joints below it (the rest: helper
+// joints beside the body, as Unreal's ik_* bones under `root`) and that branch's first
+// branching joint has such a pair, the pelvis is that joint.
 JointIndex pelvis_joint(const Skeleton& skeleton);
 
 // Extent of the rest pose (joints and end sites) along the skeleton's up axis.

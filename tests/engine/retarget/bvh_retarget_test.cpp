@@ -213,6 +213,55 @@ TEST(BvhRetarget, CmuWalkOntoAMixamoLayoutThroughItsPreset) {
   EXPECT_LE(feet_off_the_scaled_reference(there), 0.15 * leg_length(mixamo));
 }
 
+// Two more standing T-pose layouts through their presets: the Unreal mannequin (Z up, a
+// static root above the pelvis, twist and ik bones that nothing drives) and Xsens MVN
+// (four chest joints, Hip/Knee/Ankle names). Every body joint pairs with the walk's, bones
+// stay rigid, and the feet stay where the reference's are, scaled.
+TEST(BvhRetarget, CmuWalkOntoUnrealAndXsensLayoutsThroughTheirPresets) {
+  const std::string dir = test::bvh_fixture_dir();
+  if (dir.empty()) GTEST_SKIP() << "no BVH fixtures (tests/data/bvh or $MOTIONMILL_BVH_DIR)";
+  for (const char* preset : {"ue_mannequin", "xsens_mvn"}) {
+    SCOPED_TRACE(preset);
+    const WalkAndLayout in = load_walk_and_layout(dir, preset, std::string(preset) + "_layout");
+    ASSERT_TRUE(in.ok);
+    const Skeleton& body = in.layout;
+    ASSERT_TRUE(rest_pose_stands(body));
+    const test::RetargetRun there =
+        test::run_retarget(in.walk.skeleton, in.walk.motion, body, {}, &in.cmu_rig, &in.layout_rig);
+    // Hips, Spine, Chest, UpperChest, Neck, Head and 8 joints per side (clavicle to hand,
+    // upper leg to toes): the keys both presets have.
+    EXPECT_EQ(there.plan.mapping.num_mapped(), 22);
+    EXPECT_NEAR(there.plan.leg_ratio, leg_length(body) / leg_length(in.walk.skeleton), 1e-12);
+    EXPECT_LE(there.metrics.max_bone_length_error, 1e-12);
+    // The pelvis (the Unreal layout's below its static root and beside the ik_* bones)
+    // rides at the reference's height times the leg ratio.
+    EXPECT_NEAR(there.metrics.root_height_ratio, there.plan.leg_ratio, 1e-9 * there.plan.leg_ratio);
+    EXPECT_LE(there.metrics.mean_direction_error_deg, 10.0);
+    // Each toe's rise above its lowest point over the walk is the reference toe's, scaled
+    // (each measured along its own body's up axis: the walk is Y-up, the mannequin Z-up).
+    for (const char* key : {"LeftToes", "RightToes"}) {
+      std::string name;
+      for (const auto& [k, joint] : in.layout_rig.map)
+        if (k == key) name = joint;
+      const JointIndex t = *body.find(name);
+      const JointIndex r = there.plan.mapping.reference_of_target[static_cast<size_t>(t)];
+      ASSERT_NE(r, kNoParent) << key;
+      const int tu = axis_index(body.up_axis()), ru = axis_index(in.walk.skeleton.up_axis());
+      const long long frames = there.motion.num_frames();
+      double tmin = INFINITY, rmin = INFINITY;
+      for (long long f = 0; f < frames; ++f) {
+        tmin = std::min(tmin, there.poses.position(f, t)[tu]);
+        rmin = std::min(rmin, there.reference_poses.position(f, r)[ru]);
+      }
+      double worst = 0;
+      for (long long f = 0; f < frames; ++f)
+        worst = std::max(worst, std::abs((there.poses.position(f, t)[tu] - tmin) -
+                                         there.plan.leg_ratio * (there.reference_poses.position(f, r)[ru] - rmin)));
+      EXPECT_LE(worst, 0.15 * leg_length(body)) << key;
+    }
+  }
+}
+
 // A target whose rest pose lies along +X (LAFAN1's layout, tests/data/skeletons, through
 // the lafan1 rig preset): its pelvis is 2 cm above its lowest rest point, so measuring the
 // leg by that height scaled the root by 0.27 instead of ~5.7 and walked the feet 84 cm

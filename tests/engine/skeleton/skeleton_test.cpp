@@ -64,6 +64,41 @@ TEST(Skeleton, MeasuresHeightLegLengthAndUpAxis) {
   EXPECT_EQ(up.sign, 1);
 }
 
+// Helper joints beside the body under a static root (as Unreal's ik_foot_root and
+// ik_hand_root): the pelvis is still Hips, so the body stands and its legs are its legs.
+TEST(Skeleton, HelperJointsAtTheRootDoNotMoveThePelvis) {
+  SkeletonDesc d = small_humanoid();
+  d.joints[0].parent = "root";
+  d.joints.insert(d.joints.begin(), JointDesc{"root", "", Vec3::Zero(), {}});
+  d.joints.push_back({"LeftFinger", "LeftHand", Vec3(0.1, 0, 0), {}});
+  d.joints.push_back({"RightFinger", "RightHand", Vec3(-0.1, 0, 0), {}});
+  d.joints.push_back({"ik_foot_root", "root", Vec3::Zero(), {}});
+  d.joints.push_back({"ik_foot_l", "ik_foot_root", Vec3(0.1, 0.05, 0.1), {}});
+  d.joints.push_back({"ik_hand_root", "root", Vec3::Zero(), {}});
+  d.joints.push_back({"ik_hand_gun", "ik_hand_root", Vec3(-0.8, 1.2, 0), {}});
+  Result<Skeleton> s = build_skeleton(d);
+  ASSERT_TRUE(s.ok()) << s.status().to_string();
+  EXPECT_EQ(s->joint_name(pelvis_joint(*s)), "Hips");
+  EXPECT_TRUE(rest_pose_stands(*s));
+  EXPECT_NEAR(leg_length(*s), 1.0, 1e-12);
+  const std::optional<std::array<JointIndex, 2>> legs = leg_branches(*s);
+  ASSERT_TRUE(legs.has_value());
+  EXPECT_EQ(s->joint_name((*legs)[0]), "LeftUpLeg");
+  EXPECT_EQ(s->joint_name((*legs)[1]), "RightUpLeg");
+  EXPECT_EQ(guess_up_axis(*s).axis, Axis::kY);
+}
+
+// Legs of unequal joint counts (a toe on one foot) are no mirrored pair, and the spine
+// with the arms does not hold enough of the body to be taken for a branch beside helpers:
+// the pelvis stays the first branching joint, not the joint the arms hang from.
+TEST(Skeleton, UnequalLegsLeaveThePelvisAtTheFirstBranch) {
+  SkeletonDesc d = small_humanoid();
+  d.joints.push_back({"LeftToe", "LeftFoot", Vec3(0, -0.05, 0.1), {}});
+  Result<Skeleton> s = build_skeleton(d);
+  ASSERT_TRUE(s.ok()) << s.status().to_string();
+  EXPECT_EQ(s->joint_name(pelvis_joint(*s)), "Hips");
+}
+
 // A body whose rest pose lies along +X (every bone along its parent's +X, as LAFAN1's and
 // Rokoko's exports keep it): legs 0.1 + 0.45 + 0.42 + 0.15 long, spine with arms longer.
 SkeletonDesc lying_humanoid() {

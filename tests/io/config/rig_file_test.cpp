@@ -77,6 +77,8 @@ const std::vector<PresetCase>& preset_cases() {
       {"cmu_asf19", Axis::kZ, {"nonstd_cmu_asf_bassai_6116f_worldpos_noendsite.bvh"}, true},
       {"lafan1", Axis::kY, {"lafan1_layout.toml"}, true},
       {"mixamo", Axis::kY, {"mixamo_layout.toml"}, false},  // tips (*4, *_End) unmapped
+      {"ue_mannequin", Axis::kZ, {"ue_mannequin_layout.toml"}, false},  // twist and ik bones unmapped
+      {"xsens_mvn", Axis::kY, {"xsens_mvn_layout.toml"}, true},
   };
   return cases;
 }
@@ -129,7 +131,8 @@ TEST(RigPresets, TwoRigsOfOneFamilyShareEveryKey) {
   // Different families still pair through the canonical core.
   const std::set<std::string> core = {"Hips", "Spine", "Head", "LeftUpperArm", "LeftLowerArm", "LeftHand", "RightUpperLeg",
                                       "RightLowerLeg", "RightFoot", "RightToes"};
-  for (const char* rig : {"cmu", "meta27", "rokoko60", "sst20", "boxing21", "pybvh23", "pybvh24", "pybvh60", "cmu_asf19"}) {
+  for (const char* rig : {"cmu", "meta27", "rokoko60", "sst20", "boxing21", "pybvh23", "pybvh24", "pybvh60", "cmu_asf19",
+                          "ue_mannequin", "xsens_mvn"}) {
     const std::set<std::string> k = keys(rig);
     for (const std::string& c : core) EXPECT_TRUE(k.count(c)) << rig << " lacks " << c;
   }

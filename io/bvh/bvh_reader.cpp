@@ -4,6 +4,7 @@
 #include <charconv>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <cstring>
@@ -50,6 +51,13 @@ std::string quoted(std::string_view token) {
 }
 
 int clamp_int(long long v) { return static_cast<int>(std::min<long long>(v, INT_MAX)); }
+
+// "1e+09" for BvhReadOptions::max_abs_translation in messages.
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
 
 struct Token {
   std::string_view text;  // empty at end of input
@@ -145,13 +153,15 @@ class BvhParser {
   Status parse_channels(const Token& keyword, int joint_index);
   Status parse_end_site(const Token& keyword, int joint_index);
   Result<double> parse_number_token(const Token& t, const std::string& what, const std::string& joint);
-  Result<Token> labeled_value(std::initializer_list<std::string_view> words, const char* label);
+  Result<Token> labeled_value(std::initializer_list<std::string_view> words, const char* label,
+                              bool value_on_same_line = false);
   Status parse_motion_header();
   Status parse_rows();
   Status read_one_row(long long frame, long long line, const char*& p, const char* end, double* row,
                       bool& out_got_row) const;
   Status row_error(long long frame, long long line, const char* line_begin, const char* value_begin, int found,
                    const std::string& message, int value_index) const;
+  Status translation_error(long long frame, long long line, const char* line_begin, int index) const;
   // Per-task buffers of the row -> frame conversion.
   struct FrameScratch {
     std::vector<double> row;  // [num_values_ + 1], the last one stays 0 (undeclared axes)
@@ -189,6 +199,7 @@ class BvhParser {
   long long data_line_ = 0;  // line of the Frame Time (the last line before the rows)
   std::vector<JointPlan> plans_;
   std::vector<int> value_joint_;  // row index -> joint
+  std::vector<int> position_values_;  // row indices of the position channels (magnitude-checked)
   // The per-row plan, precomputed so the hot loop has no per-value branch on channel kinds.
   std::vector<int> angle_source_;    // [3][R] row index of the p-th declared angle of rotating joint r
   std::vector<int> rotating_joint_;  // [R] joint of rotating joint r
@@ -197,6 +208,8 @@ class BvhParser {
   std::vector<int> still_joint_;          // joints without rotation channels (identity)
   std::vector<int> positioned_joint_;     // the root, then non-root joints with a position slot
   std::vector<Vec3> offsets_;      // [J]
+  std::vector<int> parent_index_;  // [J] file order, -1 for the root
+  double translation_tol_ = 0;     // options_.translation_tolerance x the rest pose's size
   int num_position_slots_ = 0;
   Motion motion_;
   std::vector<Vec3> slot_translations_;  // [F * num_position_slots_]
@@ -242,6 +255,7 @@ Status BvhParser::open_joint(const Token& keyword) {
   JointDesc jd;
   jd.name = name;
   if (!open_.empty()) jd.parent = desc_.joints[static_cast<size_t>(open_.back().index)].name;
+  parent_index_.push_back(open_.empty() ? -1 : open_.back().index);
   desc_.joints.push_back(std::move(jd));
   channels_.emplace_back();
   const Token brace = next_token();
@@ -258,6 +272,12 @@ Status BvhParser::parse_offset(Vec3& out, const std::string& joint) {
   for (int k = 0; k < 3; ++k) {
     const Token t = next_token();
     MOTIONMILL_ASSIGN_OR_RETURN(const double v, parse_number_token(t, "OFFSET", joint));
+    if (std::abs(v) > options_.max_abs_translation)
+      return fail_at(ErrorCode::kNumeric,
+                     "OFFSET: value " + quoted(t.text) + " is out of range (|value| > " +
+                         short_number(options_.max_abs_translation) +
+                         " file units, BvhReadOptions::max_abs_translation)",
+                     t, joint);
     out[k] = v;
   }
   return {};
@@ -420,7 +440,8 @@ Status BvhParser::parse_hierarchy() {
   return {};
 }
 
-Result<Token> BvhParser::labeled_value(std::initializer_list<std::string_view> words, const char* label) {
+Result<Token> BvhParser::labeled_value(std::initializer_list<std::string_view> words, const char* label,
+                                       bool value_on_same_line) {
   size_t i = 0;
   for (std::string_view word : words) {
     const bool last = ++i == words.size();
@@ -441,7 +462,18 @@ Result<Token> BvhParser::labeled_value(std::initializer_list<std::string_view> w
     if (rest.empty() || rest[0] != ':')
       return fail(ErrorCode::kParse, std::string("expected ':' after \"") + label + "\"", t.line, col);
     rest.remove_prefix(1);
-    if (rest.empty()) return next_token();
+    if (rest.empty()) {
+      if (value_on_same_line) {
+        // The next line would be the first MOTION row: never take its first number.
+        while (pos_ < text_.size() && is_line_blank(text_[pos_])) ++pos_;
+        if (pos_ >= text_.size() || text_[pos_] == '\n' || text_[pos_] == '\r')
+          return fail(ErrorCode::kParse,
+                      std::string("expected a value after \"") + label + "\" on the same line, found the end of " +
+                          (pos_ >= text_.size() ? "the file" : "the line"),
+                      line_, column());
+      }
+      return next_token();
+    }
     Token v;
     v.text = rest;
     v.line = t.line;
@@ -494,7 +526,7 @@ Status BvhParser::parse_motion_header() {
                      frames);
     num_frames_ = n;
   }
-  MOTIONMILL_ASSIGN_OR_RETURN(const Token time, labeled_value({"Frame", "Time"}, "Frame Time:"));
+  MOTIONMILL_ASSIGN_OR_RETURN(const Token time, labeled_value({"Frame", "Time"}, "Frame Time:", true));
   MOTIONMILL_ASSIGN_OR_RETURN(const double ft, parse_number_token(time, "Frame Time", {}));
   if (!(ft > 0.0)) return fail_at(ErrorCode::kNumeric, "Frame Time must be positive, found " + quoted(time.text), time);
   if (!std::isfinite(1.0 / ft))
@@ -591,8 +623,40 @@ Status BvhParser::read_one_row(long long frame, long long line, const char*& p, 
                      "expected " + std::to_string(expected) + " values on this row, found " + std::to_string(k) +
                          (p == end ? " (the data is truncated)" : ""),
                      -1);
+  // Translations beyond the bound (they would overflow the float32 archive or leave no bone
+  // length): checked after the row so that the number loop above stays as it is.
+  const double bound = options_.max_abs_translation;
+  for (const int i : position_values_) {
+    if (!(std::abs(row[i]) <= bound)) return translation_error(frame, line, line_begin, i);
+  }
   out_got_row = true;
   return {};
+}
+
+// Value `index` of the row starting at `line_begin` is beyond max_abs_translation: find its
+// token again for the column and the text (error path only).
+Status BvhParser::translation_error(long long frame, long long line, const char* line_begin, int index) const {
+  const char* p = line_begin;
+  const char* const end = text_.data() + text_.size();
+  const char* tok = p;
+  const char* tok_end = p;
+  for (int k = 0; k <= index; ++k) {
+    while (p != end && is_line_blank(*p)) ++p;
+    tok = p;
+    while (p != end && !is_space(*p)) ++p;
+    tok_end = p;
+  }
+  const int j = value_joint_[static_cast<size_t>(index)];
+  int first = index;
+  while (first > 0 && value_joint_[static_cast<size_t>(first - 1)] == j) --first;
+  const BvhJointChannels& jc = channels_[static_cast<size_t>(j)];
+  const std::string channel = bvh_channel_name(jc.channels[static_cast<size_t>(index - first)]);
+  Status st = row_error(frame, line, line_begin, tok, index,
+                        channel + ": value " + quoted(std::string_view(tok, static_cast<size_t>(tok_end - tok))) +
+                            " is out of range (|value| > " + short_number(options_.max_abs_translation) +
+                            " file units, BvhReadOptions::max_abs_translation)",
+                        index);
+  return Status(ErrorCode::kNumeric, st.message(), st.context());
 }
 
 BvhParser::FrameScratch BvhParser::make_scratch() const {
@@ -632,7 +696,8 @@ void BvhParser::store_frame(const double* row, size_t frame, FrameScratch& s) {
     if (j == 0) {
       motion_.root_translations[frame] = t;
     } else {
-      if (t != offsets_[static_cast<size_t>(j)]) s.animated[static_cast<size_t>(j)] = 1;
+      if ((t - offsets_[static_cast<size_t>(j)]).cwiseAbs().maxCoeff() > translation_tol_)
+        s.animated[static_cast<size_t>(j)] = 1;
       slot_out[plan.position_slot] = t;
     }
   }
@@ -808,6 +873,7 @@ Status BvhParser::parse_rows() {
     for (BvhChannel c : jc.channels) {
       value_joint_.push_back(j);
       if (is_position_channel(c)) {
+        position_values_.push_back(value);
         plan.position_value[channel_axis(c)] = value;
         uses_position = true;
       } else {
@@ -843,6 +909,21 @@ Status BvhParser::parse_rows() {
   }
   animated_.assign(static_cast<size_t>(num_joints), 0);
   for (const JointDesc& jd : desc_.joints) offsets_.push_back(jd.offset);
+  {
+    // The rest pose's size: the largest extent of the box around its joints.
+    std::vector<Vec3> rest(static_cast<size_t>(num_joints));
+    Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+    for (int j = 0; j < num_joints; ++j) {
+      const auto ju = static_cast<size_t>(j);
+      const int p = parent_index_[ju];
+      rest[ju] = p < 0 ? offsets_[ju] : rest[static_cast<size_t>(p)] + offsets_[ju];
+      if (j == 0) lo = hi = rest[ju];
+      lo = lo.cwiseMin(rest[ju]);
+      hi = hi.cwiseMax(rest[ju]);
+    }
+    const double size = num_joints > 0 ? (hi - lo).maxCoeff() : 0.0;
+    translation_tol_ = std::isfinite(size) ? options_.translation_tolerance * size : 0.0;
+  }
 
   const char* p = text_.data() + pos_;
   const char* const end = text_.data() + text_.size();
@@ -963,8 +1044,8 @@ Result<BvhData> BvhParser::run() {
       dst[0] = motion_.root_translations[f];
       for (size_t j = 1; j < num_joints; ++j) {
         const int slot = plans_[j].position_slot;
-        dst[j] = slot >= 0 ? slot_translations_[f * slots + static_cast<size_t>(slot)]
-                           : first->offset(static_cast<JointIndex>(j));
+        dst[j] = slot >= 0 && animated_[j] ? slot_translations_[f * slots + static_cast<size_t>(slot)]
+                                           : first->offset(static_cast<JointIndex>(j));
       }
     }
     motion_.translation_animated = std::move(animated_);

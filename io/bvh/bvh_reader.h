@@ -11,12 +11,15 @@
 //              without rotation channels get identity.
 //              root_translations[f] = the root's position channels (missing components from
 //              its OFFSET; the OFFSET itself when it has none): channels REPLACE the OFFSET.
-//              Non-root position channels: when any of them differs from its joint's OFFSET in
-//              any frame, joint_translations [F * J] is filled (the channels where declared, the
-//              OFFSET elsewhere; the root's entry repeats root_translations[f]) and
-//              translation_animated[j] = 1 for the non-root joints whose translation differs
-//              from their OFFSET in some frame (root: 0, its motion is root_translations).
-//              When none differs both stay empty.
+//              Non-root position channels: a joint's translation is animated when it differs
+//              from its OFFSET in some frame by more than translation_tolerance x the rest
+//              pose's size (below that it is the exporter's rounding: files that write every
+//              joint's OFFSET into its channels print them with other digits or recompute them
+//              per frame, and the joint keeps its OFFSET). When some joint is animated,
+//              joint_translations [F * J] is filled (its channels for an animated joint, the
+//              OFFSET for every other; the root's entry repeats root_translations[f]) and
+//              translation_animated[j] = 1 for the animated non-root joints (root: 0, its
+//              motion is root_translations). When none is, both stay empty.
 //   channels   [J] the CHANNELS declarations, so a writer can reproduce the layout.
 //   frame_time the "Frame Time:" value exactly as parsed (no rounding).
 //   warnings   "path:line: warning: ..." for tolerated defects (more rows than Frames says:
@@ -32,7 +35,8 @@
 // HIERARCHY / ROOT / MOTION / Frames / Frame Time, unbalanced braces, a joint without OFFSET,
 // an empty or duplicate joint name, a second ROOT, unknown channel names, a channel declared
 // twice, a CHANNELS count that does not match its names, non-numbers, NaN/Inf and out-of-range
-// numbers, a row with too few or too many values (the line and both counts), fewer rows than
+// numbers (OFFSETs and position channels beyond max_abs_translation too), a Frame Time without
+// its value on its line, a row with too few or too many values (the line and both counts), fewer rows than
 // Frames says (the line where the data ends), a negative or non-integral frame count, a zero,
 // negative or non-finite frame time, more than max_joints joints or max_frames frames, and
 // frames x joints above max_frame_joints (memory bound). Allocation is bounded by the input:
@@ -61,6 +65,15 @@ struct BvhReadOptions {
   // kept in `channels`). For files that store world positions there, such as the
   // nonstd_cmu_asf_* fixtures; off by default (standard semantics).
   bool ignore_non_root_positions = false;
+  // Largest |value| of an OFFSET (joint or End Site) or of a position channel, in file units.
+  // Larger ones are rejected as out of range: motionmill stores positions as float32 (finite
+  // only below 3.4e38, and a sum of a few such offsets overflows sooner), and no capture holds a
+  // billion file units (1000 km in millimetres). Rotation channels have no such bound.
+  double max_abs_translation = 1e9;
+  // Non-root position channels within this fraction of the rest pose's size (the largest
+  // extent of its joints' box) of their OFFSET in every frame are rounding, not motion: the
+  // joint keeps its OFFSET (see "motion" above). 1e-4 is 0.17 mm on a 1.7 m body; 0 = exact.
+  double translation_tolerance = 1e-4;
   // MOTION blocks of at least this many bytes are parsed on all cores (tbb::parallel_for over
   // line-aligned chunks; same Motion bits and same error messages as the serial path, which
   // smaller blocks take: below ~4 MB the thread start-up is not worth it).

@@ -120,6 +120,28 @@ TEST(BvhParallel, ALateBadValueReportsTheSameLineAtAnyThreadCount) {
   }
 }
 
+// A translation beyond BvhReadOptions::max_abs_translation late in a long clip: the same
+// message (line, column, frame, joint, channel) from both paths.
+TEST(BvhParallel, ALateTranslationOutOfRangeReportsTheSameLine) {
+  std::string text = synthetic_clip(kFrames, kFrames);
+  size_t at = text.rfind("90.5 ", text.size() - 2000);  // Hips Yposition of a late row
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 4, "9e99");
+  Result<BvhData> serial = parse_bvh(text, "long.bvh", serial_options());
+  ASSERT_FALSE(serial.ok());
+  EXPECT_EQ(serial.status().code(), ErrorCode::kNumeric);
+  EXPECT_EQ(serial.status().context().joint, "Hips");
+  EXPECT_NE(serial.status().message().find("Yposition: value \"9e99\" is out of range"), std::string::npos)
+      << serial.status().to_string();
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    Result<BvhData> par = parse_with_threads(text, threads, parallel_options());
+    ASSERT_FALSE(par.ok());
+    EXPECT_EQ(par.status().to_string(), serial.status().to_string());
+    EXPECT_EQ(par.status().code(), serial.status().code());
+  }
+}
+
 TEST(BvhParallel, TruncatedAndExtraRowsMatchTheSerialMessages) {
   for (const long long declared : {kFrames + 3, kFrames - 100}) {
     SCOPED_TRACE(declared);

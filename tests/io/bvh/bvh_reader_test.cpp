@@ -342,6 +342,112 @@ TEST(BvhReader, NonStandardWorldPositionsCanBeIgnored) {
   EXPECT_EQ(ignored->channels[0].channels.size(), 6u);
 }
 
+// Translations the float32 archive cannot hold (an OFFSET or position channel of 1e39 became
+// inf in /clips/*/positions with exit 0) are rejected with their line, column, joint and channel;
+// rotation channels have no such bound (any angle is a rotation).
+TEST(BvhReader, TranslationsBeyondMaxAbsTranslationAreRejected) {
+  const std::string head = std::string(kTwoJointHead) + "MOTION\nFrames: 2\nFrame Time: 0.04\n";
+  // Row: Hips Yposition Zrot Xrot Yrot | Chest Xrot Xposition Zposition Yrot
+  Result<BvhData> ok = parse_bvh(head + "1e9 1e12 -1e15 3e300 0 -1e9 0 0\n1 2 3 4 5 6 7 8\n", "ok.bvh");
+  ASSERT_TRUE(ok.ok()) << ok.status().to_string();
+  EXPECT_EQ(ok->motion.root_translations[0].y(), 1e9);
+  EXPECT_TRUE(ok->motion.local_rotations[0].coeffs().allFinite());
+
+  const std::string row_text = head + "1 2 3 4 5 6 7 8\n1 2 3 4 5 -2.5e9 7 8\n";
+  Result<BvhData> row = parse_bvh(row_text, "row.bvh");
+  ASSERT_FALSE(row.ok());
+  EXPECT_EQ(row.status().code(), ErrorCode::kNumeric);
+  EXPECT_EQ(row.status().to_string(),
+            "row.bvh:25:11: error: frame 1, joint \"Chest\": Xposition: value \"-2.5e9\" is out of range "
+            "(|value| > 1e+09 file units, BvhReadOptions::max_abs_translation)");
+  // Checked even where non-root positions are ignored, and the bound is an option.
+  BvhReadOptions ignore;
+  ignore.ignore_non_root_positions = true;
+  EXPECT_FALSE(parse_bvh(row_text, "row.bvh", ignore).ok());
+  BvhReadOptions wide;
+  wide.max_abs_translation = 1e10;
+  EXPECT_TRUE(parse_bvh(row_text, "row.bvh", wide).ok());
+
+  std::string offset_text = std::string(kTwoJointHead) + "MOTION\nFrames: 0\nFrame Time: 0.04\n";
+  offset_text.replace(offset_text.find("OFFSET 0 5 0"), 12, "OFFSET 0 5 -1e39");
+  Result<BvhData> offset = parse_bvh(offset_text, "offset.bvh");
+  ASSERT_FALSE(offset.ok());
+  EXPECT_EQ(offset.status().code(), ErrorCode::kNumeric);
+  EXPECT_EQ(offset.status().context().line, 12);
+  EXPECT_EQ(offset.status().context().joint, "Head");
+  EXPECT_NE(offset.status().message().find("OFFSET: value \"-1e39\" is out of range"), std::string::npos)
+      << offset.status().to_string();
+}
+
+// Files that put 6 channels on every joint (LAFAN1, Bandai-Namco, Axis Neuron, MotionBuilder)
+// write each joint's OFFSET into its position channels, often with other digits than the
+// OFFSET line or recomputed per frame. Such rounding made every bone "animated": the retarget
+// then carried the reference's bone vectors (scaled by the leg ratio) instead of the target's
+// lengths, so `--scale legs=1.2` gave legs x1.15 and arms x1.15, with a bone-length error of 0.
+TEST(BvhReader, RoundedOffsetsInPositionChannelsAreNotMotion) {
+  const std::string head =
+      "HIERARCHY\nROOT Hips\n{\n OFFSET 0 90 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+      " JOINT LeftUpLeg\n {\n  OFFSET 10.548506 -0.000038 0.103457\n"
+      "  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+      "  JOINT LeftLeg\n  {\n   OFFSET 0.000002 -43.500038 -0.000017\n"
+      "   CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+      "   End Site\n   {\n    OFFSET 0 -42 0\n   }\n  }\n }\n}\nMOTION\nFrames: 3\nFrame Time: 0.033333\n";
+  // The OFFSETs printed with 4 decimals, and a per-frame jitter of 2e-5 (size ~133: 1.5e-7 of it).
+  const std::string rounded = head +
+                              "1 90 2 10 20 30 10.5485 -0.0000 0.1035 1 2 3 0.0000 -43.5000 -0.0000 4 5 6\n"
+                              "1 90 2 10 20 30 10.548526 -0.000018 0.103437 1 2 3 0.000022 -43.500058 0.000003 4 5 6\n"
+                              "1 90 2 10 20 30 10.548486 -0.000058 0.103477 1 2 3 -0.000018 -43.500018 -0.000037 4 5 6\n";
+  Result<BvhData> r = parse_bvh(rounded, "rounded.bvh");
+  ASSERT_TRUE(r.ok()) << r.status().to_string();
+  EXPECT_FALSE(r->motion.has_joint_translations());
+  EXPECT_TRUE(r->motion.translation_animated.empty());
+  EXPECT_EQ(r->skeleton.offset(2), Vec3(0.000002, -43.500038, -0.000017));
+
+  // Exact comparison on request: the same rows are motion.
+  BvhReadOptions exact;
+  exact.translation_tolerance = 0;
+  Result<BvhData> e = parse_bvh(rounded, "rounded.bvh", exact);
+  ASSERT_TRUE(e.ok()) << e.status().to_string();
+  ASSERT_TRUE(e->motion.has_joint_translations());
+  EXPECT_EQ(e->motion.translation_animated, (std::vector<std::uint8_t>{0, 1, 1}));
+
+  // A real displacement (1 mm on the knee, 7.5e-6 of the size... times 100) stays motion, and the
+  // rounded joint beside it gets its OFFSET, not its rounded channels.
+  const std::string moving = head +
+                             "1 90 2 10 20 30 10.5485 -0.0000 0.1035 1 2 3 0.0000 -43.5000 -0.0000 4 5 6\n"
+                             "1 90 2 10 20 30 10.5485 -0.0000 0.1035 1 2 3 0.0000 -43.6000 -0.0000 4 5 6\n"
+                             "1 90 2 10 20 30 10.5485 -0.0000 0.1035 1 2 3 0.0000 -43.4000 -0.0000 4 5 6\n";
+  Result<BvhData> m = parse_bvh(moving, "moving.bvh");
+  ASSERT_TRUE(m.ok()) << m.status().to_string();
+  ASSERT_TRUE(m->motion.has_joint_translations());
+  EXPECT_EQ(m->motion.translation_animated, (std::vector<std::uint8_t>{0, 0, 1}));
+  const Vec3* frame1 = m->motion.joint_translations.data() + 1 * 3;
+  EXPECT_EQ(frame1[1], Vec3(10.548506, -0.000038, 0.103457));  // the OFFSET
+  EXPECT_EQ(frame1[2], Vec3(0.0, -43.6, -0.0));                 // the channels
+}
+
+// "Frame Time:" with its value missing took the first number of the first row as the frame
+// time (the message then blamed that row). The value must be on the label's line; the spellings
+// readers meet keep working.
+TEST(BvhReader, FrameTimeValueMustBeOnItsLine) {
+  const std::string head = std::string(kTwoJointHead) + "MOTION\nFrames: 1\n";
+  const std::string row = "0.5 2 3 4 5 6 7 8\n";
+  Result<BvhData> missing = parse_bvh(head + "Frame Time: \t\n" + row, "ft.bvh");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.status().to_string(),
+            "ft.bvh:23:14: error: expected a value after \"Frame Time:\" on the same line, found the end of the line");
+  Result<BvhData> at_eof = parse_bvh(head + "Frame Time:", "ft.bvh");
+  ASSERT_FALSE(at_eof.ok());
+  EXPECT_NE(at_eof.status().message().find("found the end of the file"), std::string::npos);
+  for (const char* spelling : {"Frame Time: 0.04\n", "Frame Time:0.04\n", "frame time :\t0.04  \r\n",
+                               "Frame Time : 0.04\n", "FRAME TIME:\t.04\n"}) {
+    Result<BvhData> r = parse_bvh(head + spelling + row, "ft.bvh");
+    ASSERT_TRUE(r.ok()) << spelling << ": " << r.status().to_string();
+    EXPECT_EQ(r->frame_time, 0.04) << spelling;
+    EXPECT_EQ(r->motion.root_translations[0].y(), 0.5) << spelling;
+  }
+}
+
 }  // namespace
 }  // namespace motionmill::io
 

@@ -115,19 +115,17 @@ RunSummary run_library(const ClipSource& source, const ClipProcessor& processor,
             tbb::make_filter<Item*, void>(
                 tbb::filter_mode::serial_in_order, [&](Item* item) {
                   std::unique_ptr<Item> owned(item);
-                  const bool failed = !owned->outcome.error.ok();
-                  const long long frames = failed ? 0 : owned->outcome.clip.motion.num_frames();
+                  const long long frames = owned->outcome.error.ok() ? owned->outcome.clip.motion.num_frames() : 0;
                   if (!summary.sink_error.ok()) return;  // the run is stopping; drop the rest
-                  const auto t0 = std::chrono::steady_clock::now();
-                  Status st = sink.write(std::move(owned->outcome));
-                  (void)t0;
-                  if (!st.ok()) {
-                    summary.sink_error = std::move(st);
+                  Result<ClipSink::Written> written = sink.write(std::move(owned->outcome));
+                  if (!written.ok()) {
+                    summary.sink_error = std::move(written).take_status();
                     stop.store(true);
                     return;
                   }
+                  const bool failed = *written == ClipSink::Written::kFailed;
                   ++summary.progress.clips_done;
-                  summary.progress.frames_done += frames;
+                  if (!failed) summary.progress.frames_done += frames;
                   if (failed) {
                     ++summary.progress.clips_failed;
                     if (options.fail_fast) stop.store(true);

@@ -37,8 +37,11 @@ class ClipSink {
   // True when the clip is already complete (resume); it is then neither loaded nor written.
   virtual bool has_clip(const ClipTask& task) const = 0;
   // Called from one thread at a time, in clip-list order. A non-ok Status is an
-  // environment failure (disk full): the run stops.
-  virtual Status write(ClipOutcome&& outcome) = 0;
+  // environment failure (disk full): the run stops. kFailed: the clip is recorded as a
+  // failure, either as it came (outcome.error) or because the sink refused it (a clip the
+  // archive cannot hold), and counts as failed.
+  enum class Written { kComplete, kFailed };
+  virtual Result<Written> write(ClipOutcome&& outcome) = 0;
 };
 
 struct RunProgress {

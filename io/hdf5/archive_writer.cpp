@@ -1,5 +1,8 @@
 #include "io/hdf5/archive_writer.h"
 
+#include <algorithm>
+#include <atomic>
+#include <bit>
 #include <charconv>
 #include <chrono>
 #include <cstdlib>
@@ -90,18 +93,51 @@ H5Handle file_access_plist() {
   return fapl;
 }
 
+// The first frame of a motion dataset whose float32 form is not finite: a double beyond
+// float32's range (3.4e38) becomes inf, which must not reach an archive that says
+// "complete". Noted by the chunk tasks that fill the dataset, possibly in parallel.
+class FloatRangeCheck {
+ public:
+  // Notes frame `first + i / floats_per_row` for the first non-finite out[i], if any.
+  void scan(const float* out, size_t count, hsize_t first, size_t floats_per_row) {
+    constexpr std::uint32_t kExponent = 0x7f800000u;  // all ones: inf or NaN
+    // The largest exponent field (a max reduction, which vectorises): all ones somewhere?
+    std::uint32_t top = 0;
+    for (size_t i = 0; i < count; ++i) top = std::max(top, std::bit_cast<std::uint32_t>(out[i]) & kExponent);
+    if (top != kExponent) return;
+    size_t i = 0;
+    while ((std::bit_cast<std::uint32_t>(out[i]) & kExponent) != kExponent) ++i;
+    const auto frame = static_cast<long long>(first + i / floats_per_row);
+    long long seen = first_bad_.load();
+    while ((seen < 0 || frame < seen) && !first_bad_.compare_exchange_weak(seen, frame)) {
+    }
+  }
+  Status status(const h5::Where& where) const {
+    const long long frame = first_bad_.load();
+    if (frame < 0) return {};
+    return clip_error(ErrorCode::kNumeric, where,
+                      "frame " + std::to_string(frame) +
+                          ": a value is beyond float32's range (|x| > 3.4e38): it would be stored as inf");
+  }
+
+ private:
+  std::atomic<long long> first_bad_{-1};
+};
+
 // Rows of a [frames x per_row] array of vectors as float32 x, y, z (one chunk at a time).
-h5::RowFill vec3_rows(std::span<const Vec3> values, size_t per_row) {
-  return [values, per_row](hsize_t first, hsize_t rows, float* out) {
+h5::RowFill vec3_rows(std::span<const Vec3> values, size_t per_row, FloatRangeCheck& range) {
+  return [values, per_row, &range](hsize_t first, hsize_t rows, float* out) {
     const std::span<const Vec3> part =
         values.subspan(static_cast<size_t>(first) * per_row, static_cast<size_t>(rows) * per_row);
     for (size_t i = 0; i < part.size(); ++i)
       for (int k = 0; k < 3; ++k) out[3 * i + static_cast<size_t>(k)] = static_cast<float>(part[i][k]);
+    range.scan(out, 3 * part.size(), first, 3 * per_row);
   };
 }
 
 // Rows of a [frames x joints] array of quaternions as float32 w, x, y, z (Eigen keeps
-// x, y, z, w in memory; the archive layout is w, x, y, z).
+// x, y, z, w in memory; the archive layout is w, x, y, z). Unit quaternions cannot leave
+// float32's range: no check.
 h5::RowFill quat_rows(std::span<const Quat> values, size_t per_row) {
   return [values, per_row](hsize_t first, hsize_t rows, float* out) {
     const std::span<const Quat> part =
@@ -114,6 +150,15 @@ h5::RowFill quat_rows(std::span<const Quat> values, size_t per_row) {
       out[4 * i + 3] = static_cast<float>(q.z());
     }
   };
+}
+
+// A [frames x per_row] array of vectors written as float32, refused (before the clip's
+// status is written) when a value does not fit.
+Status write_vec3_dataset(hid_t g, const char* name, std::span<const hsize_t> dims, std::span<const Vec3> values,
+                          size_t per_row, int level, const h5::Where& where) {
+  FloatRangeCheck range;
+  MOTIONMILL_RETURN_IF_ERROR(h5::write_f32_rows(g, name, dims, vec3_rows(values, per_row, range), level, where));
+  return range.status(where);
 }
 
 std::string join_joints(const std::vector<std::string>& joints) {
@@ -430,8 +475,7 @@ Status ArchiveWriter::write_clip_contents(hid_t g, const ClipRecord& clip, const
   MOTIONMILL_RETURN_IF_ERROR(h5::write_attr_string(g, "config_hash", config_hash, where));
 
   const hsize_t root_dims[2] = {frames, 3};
-  MOTIONMILL_RETURN_IF_ERROR(h5::write_f32_rows(g, "root_translation", root_dims,
-                                                vec3_rows(motion.root_translations, 1), level,
+  MOTIONMILL_RETURN_IF_ERROR(write_vec3_dataset(g, "root_translation", root_dims, motion.root_translations, 1, level,
                                                 where.child("root_translation")));
 
   const hsize_t rot_dims[3] = {frames, num_joints, 4};
@@ -441,9 +485,8 @@ Status ArchiveWriter::write_clip_contents(hid_t g, const ClipRecord& clip, const
 
   const hsize_t vec_dims[3] = {frames, num_joints, 3};
   if (motion.has_joint_translations()) {
-    MOTIONMILL_RETURN_IF_ERROR(h5::write_f32_rows(g, "translations", vec_dims,
-                                                  vec3_rows(motion.joint_translations, num_joints), level,
-                                                  where.child("translations")));
+    MOTIONMILL_RETURN_IF_ERROR(write_vec3_dataset(g, "translations", vec_dims, motion.joint_translations, num_joints,
+                                                  level, where.child("translations")));
     std::vector<std::uint8_t> animated = motion.translation_animated;
     if (animated.empty()) {
       // Not given: a joint is animated where any frame leaves its offset.
@@ -457,8 +500,8 @@ Status ArchiveWriter::write_clip_contents(hid_t g, const ClipRecord& clip, const
         h5::write_u8(g, "translation_animated", animated, where.child("translation_animated")));
   }
   if (!clip.positions.empty()) {
-    MOTIONMILL_RETURN_IF_ERROR(h5::write_f32_rows(g, "positions", vec_dims, vec3_rows(clip.positions, num_joints),
-                                                  level, where.child("positions")));
+    MOTIONMILL_RETURN_IF_ERROR(
+        write_vec3_dataset(g, "positions", vec_dims, clip.positions, num_joints, level, where.child("positions")));
   }
 
   const h5::Where cwhere = where.child("constraints");

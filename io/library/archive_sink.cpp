@@ -40,7 +40,13 @@ ArchiveSink::ArchiveSink(ArchiveWriter writer, ArchiveSinkOptions options)
 
 bool ArchiveSink::has_clip(const ClipTask& task) const { return writer_.completed_clips().count(task.name) > 0; }
 
-Status ArchiveSink::write(ClipOutcome&& outcome) {
+Result<ClipSink::Written> ArchiveSink::write(ClipOutcome&& outcome) {
+  // A clip recorded under /failures: the one it came with, or the archive's refusal.
+  const auto record_failure = [&](ClipReportRow& row) -> Result<Written> {
+    rows_.push_back(row);
+    MOTIONMILL_RETURN_IF_ERROR(writer_.write_failure({outcome.task.name, outcome.task.source, row.error}));
+    return Written::kFailed;
+  };
   ClipReportRow row;
   row.name = outcome.task.name;
   row.source = outcome.task.source;
@@ -48,8 +54,7 @@ Status ArchiveSink::write(ClipOutcome&& outcome) {
   if (!outcome.error.ok()) {
     row.status = "failed";
     row.error = outcome.error.to_string();
-    rows_.push_back(row);
-    return writer_.write_failure({outcome.task.name, outcome.task.source, row.error});
+    return record_failure(row);
   }
   const auto t0 = std::chrono::steady_clock::now();
   ProcessedClip& clip = outcome.clip;
@@ -64,8 +69,7 @@ Status ArchiveSink::write(ClipOutcome&& outcome) {
     if (st.code() == ErrorCode::kHdf5 || st.code() == ErrorCode::kIo) return st;
     row.status = "failed";
     row.error = st.to_string();
-    rows_.push_back(row);
-    return writer_.write_failure({outcome.task.name, outcome.task.source, row.error});
+    return record_failure(row);
   }
   if (!options_.bvh_dir.empty()) {
     std::error_code ec;
@@ -79,7 +83,7 @@ Status ArchiveSink::write(ClipOutcome&& outcome) {
   row.metrics = record.metrics;
   row.seconds.write = seconds_since(t0);
   rows_.push_back(std::move(row));
-  return {};
+  return Written::kComplete;
 }
 
 Status ArchiveSink::close() { return writer_.close(); }

@@ -32,7 +32,7 @@ class ArchiveSink final : public ClipSink {
   ArchiveSink(ArchiveWriter writer, ArchiveSinkOptions options);
 
   bool has_clip(const ClipTask& task) const override;
-  Status write(ClipOutcome&& outcome) override;
+  Result<Written> write(ClipOutcome&& outcome) override;
 
   // Closes the archive (rename into place). Call once after the run.
   Status close();

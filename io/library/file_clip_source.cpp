@@ -80,6 +80,12 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
     Result<BvhData> bvh = parse_bvh(bytes, task.source);
     hashing.wait();
     if (!bvh.ok()) return std::move(bvh).take_status();
+    if (bvh->motion.num_frames() == 0) {
+      // A hierarchy-only file is a valid target body (--target-bvh), not a clip to retarget.
+      ErrorContext ctx;
+      ctx.file = task.source;
+      return Status(ErrorCode::kParse, "no frames (\"Frames: 0\"): nothing to retarget", std::move(ctx));
+    }
     clip.skeleton = std::move(bvh->skeleton);
     clip.motion = std::move(bvh->motion);
     clip.warnings = std::move(bvh->warnings);

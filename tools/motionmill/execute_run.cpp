@@ -21,7 +21,7 @@ class BvhFileSink final : public ClipSink {
  public:
   explicit BvhFileSink(std::string path) : path_(std::move(path)) {}
   bool has_clip(const ClipTask&) const override { return false; }
-  Status write(ClipOutcome&& outcome) override {
+  Result<Written> write(ClipOutcome&& outcome) override {
     io::ClipReportRow row;
     row.name = outcome.task.name;
     row.source = outcome.task.source;
@@ -36,8 +36,9 @@ class BvhFileSink final : public ClipSink {
       row.seconds = outcome.clip.seconds;
       row.metrics = outcome.clip.metrics;
     }
+    const Written written = row.status == "failed" ? Written::kFailed : Written::kComplete;
     rows.push_back(std::move(row));
-    return {};
+    return written;
   }
   std::vector<io::ClipReportRow> rows;
 

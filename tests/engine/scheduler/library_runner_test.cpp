@@ -60,11 +60,15 @@ class FakeProcessor : public ClipProcessor {
 class RecordingSink : public ClipSink {
  public:
   bool has_clip(const ClipTask& task) const override { return done.count(task.name) > 0; }
-  Status write(ClipOutcome&& outcome) override {
+  Result<Written> write(ClipOutcome&& outcome) override {
     order.push_back(outcome.task.index);
-    if (!outcome.error.ok()) errors.push_back(outcome.error.to_string());
-    return {};
+    if (!outcome.error.ok()) {
+      errors.push_back(outcome.error.to_string());
+      return Written::kFailed;
+    }
+    return refuse.count(outcome.task.index) ? Written::kFailed : Written::kComplete;
   }
+  std::set<size_t> refuse;  // clips this sink records as failed although they came complete
   std::set<std::string> done;
   std::vector<size_t> order;
   std::vector<std::string> errors;
@@ -98,6 +102,20 @@ TEST(LibraryRunner, IsolatesFailuresAndExceptions) {
   ASSERT_EQ(sink.errors.size(), 2u);
   EXPECT_EQ(sink.errors[0], "c3.bvh:3: error: bad clip");
   EXPECT_NE(sink.errors[1].find("processing failed: boom"), std::string::npos);
+}
+
+// A clip that came complete but that the sink refuses (the archive cannot hold it, e.g. no
+// frames) counts as failed, and its frames as not done: the summary and the exit code say so.
+TEST(LibraryRunner, AClipTheSinkRefusesCountsAsFailed) {
+  FakeSource source(10);
+  FakeProcessor processor;
+  RecordingSink sink;
+  sink.refuse = {4};
+  const RunSummary summary = run_library(source, processor, sink, {});
+  EXPECT_EQ(sink.order.size(), 10u);
+  EXPECT_EQ(summary.progress.clips_done, 10u);
+  EXPECT_EQ(summary.progress.clips_failed, 1u);
+  EXPECT_EQ(summary.progress.frames_done, 10 * 11 / 2 - 5);  // clip 4 has 5 frames
 }
 
 TEST(LibraryRunner, SkipsClipsTheSinkHasAndStopsOnFailFast) {
@@ -135,7 +153,7 @@ TEST(LibraryRunner, BoundsClipsInFlight) {
 TEST(LibraryRunner, StopsWhenTheSinkFails) {
   class FailingSink : public RecordingSink {
    public:
-    Status write(ClipOutcome&& outcome) override {
+    Result<Written> write(ClipOutcome&& outcome) override {
       if (outcome.task.index == 4) return error(ErrorCode::kIo, "disk full");
       return RecordingSink::write(std::move(outcome));
     }

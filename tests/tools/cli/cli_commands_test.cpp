@@ -292,6 +292,36 @@ TEST(CliRetarget, ScaleGroupsWorkOnAKnownRigWithoutARigFile) {
   }
 }
 
+// Clips that cannot make an archive entry fail (exit 1, recorded under /failures), never
+// "complete" with garbage: a BVH without frames, and a target so large (x1e38) that its
+// positions leave float32's range (they would have been stored as inf with exit 0).
+TEST(CliRetarget, ClipsTheArchiveCannotHoldAreFailuresWithTheirReason) {
+  TempDir dir;
+  const std::string head =
+      "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+      "Yrotation\n JOINT Chest\n {\n  OFFSET 0 5 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n"
+      "  End Site\n  {\n   OFFSET 0 5 0\n  }\n }\n}\nMOTION\n";
+  const std::string empty = dir / "empty.bvh", one = dir / "one.bvh";
+  std::ofstream(empty) << head << "Frames: 0\nFrame Time: 0.04\n";
+  std::ofstream(one) << head << "Frames: 1\nFrame Time: 0.04\n0 1 0 0 0 0 0 0 0\n";
+  struct Case {
+    std::string file, scale, message;
+  };
+  for (const Case& c : {Case{empty, "default=1.2", empty + ": error: no frames (\"Frames: 0\"): nothing to retarget"},
+                        Case{one, "default=1e38", "/clips/one/positions: error: frame 0: a value is beyond float32's range"}}) {
+    const std::string out = dir / "out.h5";
+    const std::vector<std::string> args = {"retarget", c.file, "-o", out, "--scale", c.scale, "--overwrite"};
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 1) << describe(args, r);
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << describe(args, r);
+    EXPECT_NE(r.err.find("0 complete, 1 failed"), std::string::npos) << r.err;
+    Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+    ASSERT_TRUE(reader.ok()) << reader.status().to_string();
+    EXPECT_TRUE(reader->clip_names().empty());
+    EXPECT_EQ(reader->failures().size(), 1u);
+  }
+}
+
 // Joint positions (.npy and .csv) with a topology file: Algorithm 1 then the transfer.
 TEST(CliRetarget, PositionsFilesWithSourceSkeleton) {
   TempDir dir;

@@ -79,23 +79,22 @@ Quat rotation_between(const Vec3& from, const Vec3& to) {
 }
 
 Quat kabsch(std::span<const Vec3> from, std::span<const Vec3> to,
-            std::span<const double> weights) {
+            std::span<const double> weights, const Quat& prior) {
   assert(from.size() == to.size());
   assert(weights.empty() || weights.size() == from.size());
   Mat3 h = Mat3::Zero();
-  Vec3 mean_from = Vec3::Zero(), mean_to = Vec3::Zero();
   for (size_t i = 0; i < from.size(); ++i) {
     const double w = weights.empty() ? 1.0 : weights[i];
     h += w * from[i] * to[i].transpose();
-    mean_from += w * from[i];
-    mean_to += w * to[i];
   }
   Eigen::JacobiSVD<Mat3> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Vec3 sv = svd.singularValues();
-  if (!(sv(0) > 0.0) || sv(1) <= 1e-10 * sv(0)) {
-    // One independent direction (or none): the rotation about it is undetermined.
-    if (from.size() == 1) return rotation_between(from[0], to[0]);
-    return rotation_between(mean_from, mean_to);
+  if (!(sv(0) > 0.0)) return prior;
+  if (sv(1) <= 1e-10 * sv(0)) {
+    // h = sv(0) u v^T: every optimal R takes u to v, and the rotation about v is free.
+    // (The weighted mean direction is no such direction: it vanishes for opposite bones.)
+    const Vec3 u = svd.matrixU().col(0), v = svd.matrixV().col(0);
+    return (rotation_between(prior * u, v) * prior).normalized();
   }
   const Mat3 u = svd.matrixU(), v = svd.matrixV();
   Mat3 d = Mat3::Identity();

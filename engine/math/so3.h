@@ -45,10 +45,12 @@ Quat rotation_between(const Vec3& from, const Vec3& to);
 
 // Weighted Kabsch: the rotation R (det +1) minimising sum_i w_i |R from_i - to_i|^2.
 // Vectors are not centred (they are bone vectors from one joint). With fewer than two
-// independent directions the problem is underdetermined; the result is then the minimal
-// rotation of the weighted mean direction (no invented twist).
+// independent directions (one bone, collinear bones, or two opposite ones as a pelvis's
+// hips) only one direction is determined: the result is then the minimal rotation from
+// `prior` (the parent's, for a skeleton) that takes that direction where it goes, so
+// nothing about the free axis is invented. All vectors zero: `prior`.
 // Sizes must match; weights may be empty (all 1).
 Quat kabsch(std::span<const Vec3> from, std::span<const Vec3> to,
-            std::span<const double> weights = {});
+            std::span<const double> weights = {}, const Quat& prior = Quat::Identity());
 
 }  // namespace motionmill

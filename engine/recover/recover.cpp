@@ -117,7 +117,7 @@ Result<RecoveredMotion> recover_rotations(const SkeletonDesc& topology, std::spa
       Quat g;
       if (n >= 2) {
         g = kabsch(std::span<const Vec3>(from).first(n), std::span<const Vec3>(to).first(n),
-                   std::span<const double>(weights).first(n));
+                   std::span<const double>(weights).first(n), parent_global);
       } else if (n == 1) {
         g = rotation_between(parent_global * from[0], to[0]) * parent_global;
       } else {

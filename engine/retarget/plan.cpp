@@ -101,7 +101,7 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
           weights.push_back(t_bone.norm());
         }
         if (from.size() >= 2) {
-          pose = kabsch(from, to, weights);
+          pose = kabsch(from, to, weights, parent_pose);
         } else if (from.size() == 1) {
           pose = rotation_between(parent_pose * from[0], to[0]) * parent_pose;
         }

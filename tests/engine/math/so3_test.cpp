@@ -104,6 +104,37 @@ TEST(So3, KabschOnCollinearVectorsFallsBackToMinimalRotation) {
   EXPECT_TRUE(quat_near(kabsch(from, to), rotation_between(Vec3::UnitX(), Vec3::UnitY()), 1e-12));
 }
 
+// A pelvis whose two hip bones go to opposite sides (±x) of a reference: only that one
+// direction is determined. The fit keeps the prior (the parent's rotation) about it and
+// swings the determined direction into place; the old fallback took the weighted mean of
+// the bones (down-forward here) onto the mean of the targets (a sliver of +x, left and
+// right not quite cancelling) and turned the pelvis by ~90 degrees.
+TEST(So3, KabschWithOneDeterminedDirectionKeepsThePriorAboutIt) {
+  const std::vector<Vec3> from = {Vec3(2.1066, -1.5928, 1.1171), Vec3(-1.8646, -1.5928, 1.1171)};
+  const std::vector<Vec3> to = {Vec3(8.2817, 0, 0), Vec3(-8.2817, 0, 0)};
+  const std::vector<double> w = {from[0].norm(), from[1].norm()};
+  for (const Quat& prior : {Quat::Identity(), so3_exp(Vec3(0.5, 0, 0)), so3_exp(Vec3(0.2, 0.3, -0.1))}) {
+    const Quat r = kabsch(from, to, w, prior);
+    // The determined direction: h = sum w from to^T has one column, along the weighted
+    // difference of the two bones; it must land on +x.
+    const Vec3 u = (w[0] * from[0] - w[1] * from[1]).normalized();
+    EXPECT_NEAR((r * u - Vec3::UnitX()).norm(), 0.0, 1e-12);
+    // And the rest of the rotation is the prior's: the minimal swing from it.
+    EXPECT_TRUE(quat_near(r, rotation_between(prior * u, Vec3::UnitX()) * prior, 1e-12));
+  }
+  // Nothing determined (all zero): the prior itself.
+  const Quat p = so3_exp(Vec3(0.1, 0.2, 0.3));
+  const std::vector<Vec3> zero = {Vec3::Zero(), Vec3::Zero()};
+  EXPECT_TRUE(quat_near(kabsch(zero, zero, {}, p), p, 1e-15));
+  // Exactly opposite pairs map to their own line: x -> y for (x, -x) -> (y, -y).
+  EXPECT_NEAR((kabsch(std::vector<Vec3>{Vec3::UnitX(), -Vec3::UnitX()},
+                      std::vector<Vec3>{Vec3::UnitY(), -Vec3::UnitY()}) *
+                   Vec3::UnitX() -
+               Vec3::UnitY())
+                  .norm(),
+              0.0, 1e-12);
+}
+
 TEST(So3, AngleBetweenIsSignAware) {
   const Quat q = so3_exp(Vec3(0.3, 0.1, -0.2));
   const Quat neg(-q.w(), -q.x(), -q.y(), -q.z());

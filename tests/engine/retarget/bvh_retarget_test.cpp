@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "engine/constraints/contact_detection.h"
 #include "engine/math/so3.h"
 #include "engine/skeleton/measure.h"
@@ -211,6 +214,40 @@ TEST(BvhRetarget, CmuWalkOntoAMixamoLayoutThroughItsPreset) {
   // the leg against about 3%), which directions and a scaled root carry over as they are;
   // plants and floor constraints are what put such feet down.
   EXPECT_LE(feet_off_the_scaled_reference(there), 0.15 * leg_length(mixamo));
+}
+
+// A reference whose hips sit exactly left and right of its pelvis (SST's rig) onto the CMU
+// body (hips down-forward, zero-length LowerBack): the pelvis's rest alignment has one
+// determined direction. It used to turn the CMU pelvis by ~90 degrees (one thigh bone 131
+// degrees off its reference, the other 42); now both hips are about equally off (their
+// offsets do differ), the pelvis stays near its rest, and the worst bone is the hips'.
+TEST(BvhRetarget, OppositeHipsOfTheReferenceDoNotTurnTheTargetPelvis) {
+  const std::string dir = test::bvh_fixture_dir();
+  if (dir.empty()) GTEST_SKIP() << "no BVH fixtures (tests/data/bvh or $MOTIONMILL_BVH_DIR)";
+  Result<io::BvhData> sst = read_fixture(dir + "/sst20_walk_circle_padded_names.bvh");
+  Result<io::BvhData> walk = read_fixture(dir + "/cmu_12_01_walk_cgspeed.bvh");
+  Result<Rig> sst_rig = io::load_rig(test::source_path("configs/rigs/sst20.toml"));
+  Result<Rig> cmu_rig = io::load_rig(test::source_path("configs/rigs/cmu.toml"));
+  ASSERT_TRUE(sst.ok() && walk.ok() && sst_rig.ok() && cmu_rig.ok());
+  const test::RetargetRun run = test::run_retarget(sst->skeleton, sst->motion, walk->skeleton, {}, &*sst_rig, &*cmu_rig);
+  const Skeleton& cmu = walk->skeleton;
+  const JointIndex hips = *cmu.find("Hips");
+  EXPECT_LE(angle_between(run.plan.retarget_pose_global[static_cast<size_t>(hips)], Quat::Identity()), 0.05);
+  EXPECT_LE(run.metrics.max_direction_error_deg, 50.0);
+  // Each thigh bone (hips to knee chain start) against its reference, in the rest pose.
+  const std::vector<Vec3> rest = cmu.rest_positions();
+  std::vector<double> off;
+  for (const char* side : {"LeftUpLeg", "RightUpLeg"}) {
+    const JointIndex k = *cmu.find(side);
+    const Vec3 bone = run.plan.retarget_pose_global[static_cast<size_t>(hips)] *
+                      (rest[static_cast<size_t>(k)] - rest[static_cast<size_t>(hips)]);
+    const JointIndex rk = run.plan.mapping.reference_of_target[static_cast<size_t>(k)];
+    const JointIndex rh = run.plan.mapping.reference_of_target[static_cast<size_t>(hips)];
+    const std::vector<Vec3> ref_rest = sst->skeleton.rest_positions();
+    const Vec3 ref_bone = ref_rest[static_cast<size_t>(rk)] - ref_rest[static_cast<size_t>(rh)];
+    off.push_back(std::acos(std::clamp(bone.normalized().dot(ref_bone.normalized()), -1.0, 1.0)));
+  }
+  EXPECT_NEAR(off[0], off[1], 0.2) << off[0] << " vs " << off[1];  // 41 and 48 degrees (were 42 and 131)
 }
 
 // Two more standing T-pose layouts through their presets: the Unreal mannequin (Z up, a

@@ -538,6 +538,10 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
           double d = 0;
           if (c.distance) {
             d = *c.distance;
+          } else if (!ctx.reference_mapped_positions.empty()) {
+            // The reference's distance as the root mode maps the reference (x leg ratio): a
+            // clap in centimetres is not held metres apart on a body in metres.
+            d = (mapped_ref(refs.r1) - mapped_ref(refs.r0)).norm();
           } else {
             d = (ctx.reference->position(f, refs.r1) - ctx.reference->position(f, refs.r0)).norm();
           }

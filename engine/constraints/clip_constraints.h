@@ -5,7 +5,8 @@
 // Targets (target world):
 //   touch  each joint to its own point: m +- (d/2) * u, where m is the midpoint of the two
 //          UNCONSTRAINED target joints (or, with meet_at_reference, the midpoint of the two
-//          mapped reference joints), d the reference distance at that frame (or the given
+//          mapped reference joints), d the reference distance at that frame as the root
+//          mode maps it (x leg ratio; unscaled without mapped positions) (or the given
 //          distance), u the unconstrained joint-to-joint direction (the mapped reference
 //          direction when the unconstrained joints coincide).
 //   pin    the given point.

@@ -258,9 +258,10 @@ RetargetMetrics measure_retarget(const RetargetPlan& plan, const Poses& referenc
   const int up = axis_index(tgt.up_axis());
   const JointIndex ref_pelvis = pelvis_joint(ref), tgt_pelvis = pelvis_joint(tgt);
   double ref_height = 0.0, tgt_height = 0.0;
+  const double target_floor = make_root_map(plan, ground).target_floor;
   for (long long f = 0; f < num_frames; ++f) {
     ref_height += (w * reference_poses.position(f, ref_pelvis))[up] - ground.reference_floor;
-    tgt_height += target_poses.position(f, tgt_pelvis)[up] - ground.reference_floor;
+    tgt_height += target_poses.position(f, tgt_pelvis)[up] - target_floor;
   }
   if (std::abs(ref_height) > tiny * static_cast<double>(num_frames)) out.root_height_ratio = tgt_height / ref_height;
   return out;

@@ -9,8 +9,9 @@
 //     chain x_ref(k) - x_ref(a) (rotated into target world), in degrees. Mean and max over
 //     frames and such bones, and the max per frame (the archive's per-frame series).
 //   - root_height_ratio: mean height of the target pelvis above the floor / the same for
-//     the reference pelvis (pelvis_joint; the root for most rigs), the floor estimated
-//     from the reference as in estimate_ground. 0 when the reference height is ~0.
+//     the reference pelvis (pelvis_joint; the root for most rigs): the reference's floor
+//     estimated as in estimate_ground, the target's that floor mapped by the root mode
+//     (RootMap::target_floor). 0 when the reference height is ~0.
 // Angles use fast_atan2 (engine/math/fast_atan2.h: within 2 ulp of std::atan2, vectorised).
 // Sizes: poses frame-major for the whole clip on their skeletons; mismatched sizes or
 // frame counts give an all-zero result (the caller computed them from one clip).

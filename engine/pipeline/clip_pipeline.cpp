@@ -295,7 +295,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
 
   // Transfer.
   t0 = Clock::now();
-  const ClipGround ground = ground_from_lowest(plan, *reference_poses, std::move(lowest));
+  const ClipGround ground = ground_from_lowest(std::move(lowest));
   out.motion = make_target_motion(plan, clip.motion);
   Status st = for_frame_blocks(frames, grain, [&](FrameRange r) {
     return transfer(plan, clip.motion, *reference_poses, ground, r, out.motion);
@@ -378,7 +378,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
     ctx.reference = &*reference_poses;
     ctx.reference_of_target = plan.mapping.reference_of_target;
     ctx.reference_mapped_positions = mapped_reference;
-    ctx.floor_height = ground.reference_floor;
+    ctx.floor_height = root_map.target_floor;
     ctx.up_axis = target.up_axis();
     ctx.blend_frames = options_.blend_frames;
     ctx.fps = clip.motion.fps;

@@ -152,7 +152,7 @@ void frame_lowest_points(const RetargetPlan& plan, const Poses& poses, FrameRang
   }
 }
 
-ClipGround ground_from_lowest(const RetargetPlan& plan, const Poses& poses, std::vector<double> lowest) {
+ClipGround ground_from_lowest(std::vector<double> lowest) {
   ClipGround ground;
   const auto num_frames = static_cast<long long>(lowest.size());
   if (num_frames == 0) return ground;
@@ -160,7 +160,6 @@ ClipGround ground_from_lowest(const RetargetPlan& plan, const Poses& poses, std:
   const auto nth = static_cast<size_t>(std::floor(0.02 * static_cast<double>(num_frames - 1)));
   std::nth_element(lowest.begin(), lowest.begin() + static_cast<long>(nth), lowest.end());
   ground.reference_floor = lowest[nth];
-  ground.first_root = plan.world_from_reference * poses.position(0, pelvis_joint(*plan.reference));
   return ground;
 }
 
@@ -176,7 +175,7 @@ ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, co
     const FrameRange range{r.begin(), r.end() - r.begin()};
     frame_lowest_points(plan, poses, range, std::span<double>(lowest).subspan(static_cast<size_t>(r.begin())));
   });
-  return ground_from_lowest(plan, poses, std::move(lowest));
+  return ground_from_lowest(std::move(lowest));
 }
 
 RootMap make_root_map(const RetargetPlan& plan, const ClipGround& ground) {
@@ -185,8 +184,8 @@ RootMap make_root_map(const RetargetPlan& plan, const ClipGround& ground) {
   m.copy = plan.options.root.kind == RootMode::Kind::kCopy;
   if (plan.options.root.kind == RootMode::Kind::kLegRatio) m.scale.setConstant(plan.leg_ratio);
   if (plan.options.root.kind == RootMode::Kind::kAxisScale) m.scale = plan.options.root.axis_scale;
-  m.origin = ground.first_root;
-  if (plan.target) m.origin[axis_index(plan.target->up_axis())] = ground.reference_floor;
+  const int up = plan.target ? axis_index(plan.target->up_axis()) : 1;
+  m.target_floor = m.copy ? ground.reference_floor : m.scale[up] * ground.reference_floor;
   return m;
 }
 

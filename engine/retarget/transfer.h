@@ -28,27 +28,29 @@ namespace motionmill {
 
 // Clip-level ground, in target world.
 struct ClipGround {
-  double reference_floor = 0;       // floor height along the target's up axis
-  Vec3 first_root = Vec3::Zero();   // horizontal origin: reference pelvis at frame 0
+  double reference_floor = 0;  // the reference's floor height along the target's up axis
 };
 
 // The root mode as a map of reference world points into target world: what translated
-// joints get, and what constraint targets taken from the reference need.
+// joints get, and what constraint targets taken from the reference need. leg_ratio and
+// axis scales scale about the world origin, the floor with everything else: heights above
+// the floor and travel from any frame scale alike, and a reference in centimetres maps
+// onto a target in metres as a whole (a map about the reference's first-frame pelvis kept
+// that point, and the floor, in the reference's units: a metre body started 100 m away).
 struct RootMap {
   Quat world_from_reference = Quat::Identity();
-  Vec3 origin = Vec3::Zero();  // first-frame pelvis (horizontal) on the floor
   Vec3 scale = Vec3::Ones();
   bool copy = true;            // copy mode: only the up-axis rotation (bit-exact)
+  double target_floor = 0;     // the reference's floor, mapped: where the target stands
   Vec3 apply(const Vec3& reference_point) const {
     const Vec3 x = world_from_reference * reference_point;
-    return copy ? x : Vec3(origin + scale.cwiseProduct(x - origin));
+    return copy ? x : Vec3(scale.cwiseProduct(x));
   }
 };
 RootMap make_root_map(const RetargetPlan& plan, const ClipGround& ground);
 
 // The floor: a low percentile (2nd) of the per-frame lowest joint / end-site height of the
-// reference (robust to a few bad frames); first_root: the reference pelvis
-// (pelvis_joint) at frame 0. Zero frames: the defaults. Sizes are not checked here
+// reference (robust to a few bad frames). Zero frames: the default. Sizes are not checked here
 // (transfer checks them).
 ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, const Poses& reference_poses);
 
@@ -58,7 +60,7 @@ ClipGround estimate_ground(const RetargetPlan& plan, const Motion& reference, co
 // takes all frames' values. The same ClipGround as estimate_ground, bit for bit.
 void frame_lowest_points(const RetargetPlan& plan, const Poses& reference_poses, FrameRange range,
                          std::span<double> lowest);
-ClipGround ground_from_lowest(const RetargetPlan& plan, const Poses& reference_poses, std::vector<double> lowest);
+ClipGround ground_from_lowest(std::vector<double> lowest);
 
 // Rejects (kInvalidArgument): a plan without skeletons, a reference motion or poses whose
 // sizes do not match plan.reference, an out_target not sized for the whole clip on

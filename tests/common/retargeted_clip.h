@@ -33,6 +33,7 @@ struct RetargetedClip {
   Motion transfer;
   Poses unconstrained;
   std::vector<Vec3> mapped;  // reference positions in the target world (root mode)
+  double target_floor = 0;   // the reference floor, mapped (RootMap::target_floor)
   double height = 1;         // skeleton_height(target)
   std::string error;         // why load() failed
 
@@ -62,11 +63,10 @@ struct RetargetedClip {
                                            {0, data.motion.num_frames()}, transfer);
     if (!st.ok()) return fail(st);
     unconstrained = compute_poses(target, transfer);
-    Vec3 origin = ground.first_root;
-    origin[axis_index(target.up_axis())] = ground.reference_floor;
+    const RootMap root_map = make_root_map(plan, ground);
+    target_floor = root_map.target_floor;
     mapped.resize(reference_poses.positions.size());
-    for (size_t i = 0; i < mapped.size(); ++i)
-      mapped[i] = origin + plan.leg_ratio * (plan.world_from_reference * reference_poses.positions[i] - origin);
+    for (size_t i = 0; i < mapped.size(); ++i) mapped[i] = root_map.apply(reference_poses.positions[i]);
     height = skeleton_height(target);
     return true;
   }
@@ -85,7 +85,7 @@ struct RetargetedClip {
     ctx.reference = &reference_poses;
     ctx.reference_of_target = plan.mapping.reference_of_target;
     ctx.reference_mapped_positions = mapped;
-    ctx.floor_height = ground.reference_floor;
+    ctx.floor_height = target_floor;
     ctx.up_axis = target.up_axis();
     ctx.fps = data.motion.fps;
     return ctx;

@@ -267,6 +267,28 @@ TEST(ClipConstraints, TouchTargetsSitAroundTheUnconstrainedMidpoint) {
   EXPECT_LT((cc->terms(3)[1].target - (mid + Vec3(0, 0, 1))).norm(), 1e-12);
 }
 
+// The reference's distance is taken as the root mode maps the reference: on a body twice
+// the reference's size (mapped positions x2) the hands are held twice as far apart. It used
+// to be the raw reference distance, so a clap in centimetres was held metres apart on a
+// body in metres.
+TEST(ClipConstraints, TouchDistanceScalesWithTheMappedReference) {
+  Fixture fx;
+  std::vector<Vec3> mapped(fx.poses.positions.size());
+  for (size_t i = 0; i < mapped.size(); ++i) mapped[i] = 2.0 * fx.poses.positions[i];
+  fx.ctx.reference_mapped_positions = mapped;
+  Constraint touch;
+  touch.type = ConstraintType::kTouch;
+  touch.joints = {8, 9};
+  touch.first = 0;
+  touch.last = 39;
+  Result<ClipConstraints> cc = ClipConstraints::build({touch}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  for (long long f : {0LL, 17LL, 39LL}) {
+    const double reference = (fx.poses.position(f, 9) - fx.poses.position(f, 8)).norm();
+    EXPECT_NEAR((cc->terms(f)[1].target - cc->terms(f)[0].target).norm(), 2.0 * reference, 1e-12) << f;
+  }
+}
+
 TEST(ClipConstraints, FloorIsOneSidedAtRestClearance) {
   Fixture fx;
   fx.ctx.floor_height = -1.0;

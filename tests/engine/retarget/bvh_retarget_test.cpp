@@ -99,10 +99,8 @@ TEST(BvhRetarget, CmuJumpingJacksOntoCgspeedSkeletonAndBack) {
   // Back, on the same floor (the ground of the original clip, moved into the back trip's
   // target world should the guessed up axes differ).
   const Quat back_world = rotation_between(Vec3::Unit(axis_index(cg.up_axis())), Vec3::Unit(axis_index(ad.up_axis())));
-  Vec3 origin = there.ground.first_root;
-  origin[axis_index(cg.up_axis())] = there.ground.reference_floor;
-  origin = back_world * origin;
-  const ClipGround back_ground{origin[axis_index(ad.up_axis())], origin};
+  const double there_floor = make_root_map(there.plan, there.ground).target_floor;
+  const ClipGround back_ground{(back_world * (there_floor * Vec3::Unit(axis_index(cg.up_axis()))))[axis_index(ad.up_axis())]};
   const test::RetargetRun back = test::run_retarget(cg, there.motion, ad, {}, &cg_rig, &ad_rig, &back_ground);
   const std::vector<Vec3> x = test::positions_of(ad, clip);
   const double height = skeleton_height(ad);

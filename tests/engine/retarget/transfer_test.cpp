@@ -151,25 +151,30 @@ TEST(Transfer, LegRatioScalesHeightAndDisplacement) {
   clip.root_translations = {Vec3(1.0, 0.93, 2.0), Vec3(1.5, 1.13, 2.0), Vec3(0.0, 0.73, 4.0)};
   ClipGround ground;
   ground.reference_floor = 0.1;
-  ground.first_root = Vec3(1.0, 123.0, 2.0);  // its height is ignored: the floor is the origin
   const test::RetargetRun run =
       run_retarget(ref, clip, target, with_root(RootMode::Kind::kLegRatio), nullptr, nullptr, &ground);
   EXPECT_NEAR(run.plan.leg_ratio, ratio, 1e-12);
-  const std::vector<Vec3> expected = {Vec3(1.0, 0.1 + 0.83 * ratio, 2.0), Vec3(1.0 + 0.5 * ratio, 0.1 + 1.03 * ratio, 2.0),
-                                      Vec3(1.0 - ratio, 0.1 + 0.63 * ratio, 2.0 + 2.0 * ratio)};
-  for (size_t f = 0; f < 3; ++f) EXPECT_LE((run.motion.root_translations[f] - expected[f]).norm(), 1e-12) << f;
+  // About the world origin, the floor included: heights above the floor (0.83, 1.03, 0.63)
+  // and travel from the first frame scale alike, and the target stands on the floor mapped.
+  for (size_t f = 0; f < 3; ++f)
+    EXPECT_LE((run.motion.root_translations[f] - ratio * clip.root_translations[f]).norm(), 1e-12) << f;
+  const RootMap map = make_root_map(run.plan, ground);
+  EXPECT_NEAR(map.target_floor, 0.1 * ratio, 1e-15);
+  for (size_t f = 0; f < 3; ++f)
+    EXPECT_NEAR(run.motion.root_translations[f].y() - map.target_floor,
+                ratio * (clip.root_translations[f].y() - ground.reference_floor), 1e-12);
 
   // Estimated ground on the rest pose: the toe tips at root height - 0.93.
   const ClipGround estimated = estimate_ground(run.plan, clip, run.reference_poses);
   EXPECT_NEAR(estimated.reference_floor, 0.73 - 0.93, 1e-12);
-  EXPECT_TRUE(estimated.first_root.isApprox(Vec3(1.0, 0.93, 2.0)));
 
   // Axis scale: component-wise about the same origin.
   RetargetOptions axis = with_root(RootMode::Kind::kAxisScale);
   axis.root.axis_scale = Vec3(2.0, 0.5, 1.0);
   const test::RetargetRun scaled = run_retarget(ref, clip, target, axis, nullptr, nullptr, &ground);
-  EXPECT_LE((scaled.motion.root_translations[1] - Vec3(2.0, 0.1 + 0.515, 2.0)).norm(), 1e-12);
-  EXPECT_LE((scaled.motion.root_translations[2] - Vec3(-1.0, 0.1 + 0.315, 4.0)).norm(), 1e-12);
+  EXPECT_LE((scaled.motion.root_translations[1] - Vec3(3.0, 0.565, 2.0)).norm(), 1e-12);
+  EXPECT_LE((scaled.motion.root_translations[2] - Vec3(0.0, 0.365, 4.0)).norm(), 1e-12);
+  EXPECT_NEAR(make_root_map(scaled.plan, ground).target_floor, 0.05, 1e-15);
 }
 
 TEST(Transfer, EstimateGroundIgnoresAFewBadFrames) {

@@ -101,6 +101,39 @@ TEST(CliJob, ScaledTargetSkeletonIsTheReferenceTimesTheFactor) {
   EXPECT_NE(clip->skeleton, ref_clip->skeleton) << "two different bodies share one archive name";
 }
 
+// A body that is the reference scaled by k moves as the reference scaled by k, wherever the
+// clip starts and whatever its units: the whole world scales about its origin, the floor
+// with it. The root map used to keep the first-frame pelvis and the floor where the
+// reference had them: a metre body retargeted from centimetres began 100 m away and stood
+// on a floor 100x too high.
+TEST(CliJob, AScaledCopyOfTheReferenceMovesAsTheReferenceScaled) {
+  TempDir dir;
+  const std::string file = data_path("bvh/meta27_walk_clap.bvh");
+  std::vector<io::ClipRecord> clips;
+  for (const char* k : {"1.0", "0.01"}) {
+    const std::string job = dir / (std::string("job_") + k + ".toml");
+    write_text(job, job_toml({file}, std::string("out_") + k + ".h5", std::string("[target.scale]\ndefault = ") + k));
+    const std::vector<std::string> args = {"run", job};
+    const CliResult run = run_cli(args);
+    ASSERT_EQ(run.exit_code, 0) << describe(args, run);
+    Result<io::ArchiveReader> archive = io::ArchiveReader::open(dir / (std::string("out_") + k + ".h5"));
+    ASSERT_TRUE(archive.ok());
+    Result<io::ClipRecord> clip = archive->read_clip("meta27_walk_clap");
+    ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+    clips.push_back(std::move(clip).value());
+  }
+  const io::ClipRecord &full = clips[0], &small = clips[1];
+  ASSERT_EQ(full.positions.size(), small.positions.size());
+  double size = 0, worst = 0;
+  for (size_t i = 0; i < full.positions.size(); ++i) {
+    size = std::max(size, full.positions[i].norm());
+    worst = std::max(worst, (small.positions[i] - 0.01 * full.positions[i]).norm());
+  }
+  // float32 rounding of both archives (the old origin alone put the small body 0.99 x its
+  // start away).
+  EXPECT_LE(worst, 1e-6 * 0.01 * size) << "positions of the 0.01 body differ from 0.01 x the full body's";
+}
+
 // One broken file among good ones: exit 1, the broken clip under /failures with its
 // file:line, every good clip complete.
 TEST(CliJob, BrokenFileIsRecordedAndTheRestComplete) {

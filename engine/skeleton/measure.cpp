@@ -168,10 +168,45 @@ bool stands(const Skeleton& s, const Stance& stance) {
 
 bool rest_pose_stands(const Skeleton& s) { return s.num_joints() > 0 && stands(s, rest_stance(s)); }
 
+namespace {
+// What a standing rest pose's legs lose to slant: along each leg's longest chain, the bones
+// that point down (within 60 degrees of it: thigh and shin, not a sideways hip offset or a
+// forward foot) count their length minus their drop; the mean of the two legs. CMU's rest
+// legs splay out by ~20 degrees, so its pelvis height said 6% less leg than the bones have
+// and every body retargeted from it floated (11-13 cm on a 1.7 m one).
+double slant_loss(const Skeleton& s, const std::vector<Vec3>& rest) {
+  const std::optional<std::array<JointIndex, 2>> legs = leg_branches(s);
+  if (!legs) return 0.0;
+  const Vec3 up = Vec3::Unit(axis_index(s.up_axis()));
+  double loss = 0.0;
+  for (const JointIndex leg : *legs) {
+    for (JointIndex j = leg;;) {
+      const Vec3 bone = rest[static_cast<size_t>(j)] - rest[static_cast<size_t>(s.parent(j))];
+      const double length = bone.norm(), drop = -bone.dot(up);
+      if (length > 0.0 && drop >= 0.5 * length) loss += length - drop;
+      // Down the longest chain (ties keep the first child).
+      JointIndex next = kNoParent;
+      double best = -1.0;
+      for (const JointIndex c : s.children(j)) {
+        const double l = s.offset(c).norm() + longest_chain_below(s, c);
+        if (l > best) {
+          best = l;
+          next = c;
+        }
+      }
+      if (next == kNoParent) break;
+      j = next;
+    }
+  }
+  return 0.5 * loss;
+}
+}  // namespace
+
 double leg_length(const Skeleton& s) {
   if (s.num_joints() == 0) return 0.0;
   const Stance stance = rest_stance(s);
-  return stands(s, stance) ? stance.height : leg_chain_length(s);
+  if (!stands(s, stance)) return leg_chain_length(s);
+  return stance.height + slant_loss(s, s.rest_positions());
 }
 
 UpAxisGuess guess_up_axis(const Skeleton& s) {

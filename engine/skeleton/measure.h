@@ -56,7 +56,9 @@ Stance measure_stance(const Skeleton& skeleton, std::span<const Vec3> positions,
 bool rest_pose_stands(const Skeleton& skeleton);
 
 // Leg length of the rest pose: the pelvis's height above the lowest rest point along the
-// up axis when the rest pose stands (measure_stance), else leg_chain_length: many BVH
+// up axis when the rest pose stands (measure_stance), plus what the legs' downward bones
+// (within 60 degrees of down: thigh and shin) lose to slant, so a rest pose with splayed
+// legs measures as it would stand straight; else leg_chain_length: many BVH
 // exporters keep a rest pose that lies along one axis (bones along +X) and put the
 // posture in the rotations.
 double leg_length(const Skeleton& skeleton);

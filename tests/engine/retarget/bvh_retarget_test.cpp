@@ -212,6 +212,18 @@ TEST(BvhRetarget, CmuWalkOntoAMixamoLayoutThroughItsPreset) {
   // the leg against about 3%), which directions and a scaled root carry over as they are;
   // plants and floor constraints are what put such feet down.
   EXPECT_LE(feet_off_the_scaled_reference(there), 0.15 * leg_length(mixamo));
+  // And the body stands on the floor: the per-frame lowest point's 2nd percentile (the floor
+  // estimate's own statistic) within 2% of the leg above the mapped floor. CMU's rest legs
+  // splay by ~20 degrees; measured by its pelvis height alone the ratio came out 6.54
+  // instead of 6.05, and the Mixamo body walked 8 cm (8% of its leg) above the floor.
+  std::vector<double> lowest(static_cast<size_t>(there.motion.num_frames()), INFINITY);
+  const int up = axis_index(mixamo.up_axis());
+  for (long long f = 0; f < there.motion.num_frames(); ++f)
+    for (JointIndex j = 0; j < mixamo.num_joints(); ++j)
+      lowest[static_cast<size_t>(f)] = std::min(lowest[static_cast<size_t>(f)], there.poses.position(f, j)[up]);
+  std::sort(lowest.begin(), lowest.end());
+  const double floor = make_root_map(there.plan, there.ground).target_floor;
+  EXPECT_LE(std::abs(lowest[lowest.size() / 50] - floor), 0.02 * leg_length(mixamo));
 }
 
 // A reference whose hips sit exactly left and right of its pelvis (SST's rig) onto the CMU

@@ -36,7 +36,9 @@ TEST(ScaleSkeleton, GroupsScaleTheirBonesOnly) {
   EXPECT_DOUBLE_EQ(factor(ref, *s, "Spine"), 1.0);
   // The rest pose still stands on y = 0: shorter legs lower the Hips by 0.2 * 0.82.
   EXPECT_NEAR(s->offset(0).y(), 0.93 - 0.2 * 0.82, 1e-12);
-  EXPECT_NEAR(leg_length(*s), 0.93 - 0.2 * 0.82, 1e-12);
+  // Leg length: that height plus what the thigh and shin (0.01 off vertical each) lose to slant.
+  const double slant = std::hypot(0.42, 0.01) - 0.42 + std::hypot(0.40, 0.01) - 0.40;
+  EXPECT_NEAR(leg_length(*s), 0.93 - 0.2 * 0.82 + 0.8 * slant, 1e-12);
 }
 
 TEST(ScaleSkeleton, SpineNeckHeadHandsFeetAndDefault) {

@@ -90,7 +90,9 @@ TEST(Transfer, ScaledTargetKeepsLengthsAndDirections) {
     EXPECT_LE(run.metrics.max_direction_error_deg, 1e-6);
     EXPECT_EQ(run.metrics.max_direction_error_deg_per_frame.size(), 60u);
     // The pelvis is the translated root: its height above the floor scales by the leg ratio.
-    EXPECT_NEAR(run.plan.leg_ratio, (0.93 - 0.2 * 0.82) / 0.93, 1e-12);
+    // Leg lengths: pelvis heights plus the thigh's and shin's slant (0.01 off vertical each).
+    const double slant = std::hypot(0.42, 0.01) - 0.42 + std::hypot(0.40, 0.01) - 0.40;
+    EXPECT_NEAR(run.plan.leg_ratio, (0.93 - 0.2 * 0.82 + 0.8 * slant) / (0.93 + slant), 1e-12);
     EXPECT_NEAR(run.metrics.root_height_ratio, run.plan.leg_ratio, 1e-9);
   }
 }
@@ -145,8 +147,9 @@ TEST(Transfer, LegRatioScalesHeightAndDisplacement) {
   ScaleSpec spec;
   spec.entries = {{"legs", 0.5}};
   const Skeleton target = *scale_skeleton(ref, nullptr, spec);
-  // Legs 0.82 -> 0.41 long: leg length 0.93 -> 0.52.
-  const double ratio = 0.52 / 0.93;
+  // Legs 0.82 -> 0.41 long: leg length 0.93 -> 0.52, plus the thigh's and shin's slant.
+  const double slant = std::hypot(0.42, 0.01) - 0.42 + std::hypot(0.40, 0.01) - 0.40;
+  const double ratio = (0.52 + 0.5 * slant) / (0.93 + slant);
   Motion clip = make_rest_motion(ref, 3, 30.0);
   clip.root_translations = {Vec3(1.0, 0.93, 2.0), Vec3(1.5, 1.13, 2.0), Vec3(0.0, 0.73, 4.0)};
   ClipGround ground;

@@ -177,6 +177,29 @@ void add_constraint_summaries(const Skeleton& target, const ClipConstraints& cc,
   }
 }
 
+
+// A mapping that leaves most of the target, or a whole leg, following no reference joint:
+// the run goes on (those joints keep their rest pose), but a user whose two rigs name their
+// joints differently must hear it (Bandai-Namco-style names onto a Mixamo body mapped the
+// spine and head only).
+std::optional<std::string> sparse_mapping_warning(const Skeleton& target, const JointMapping& m) {
+  const int mapped = m.num_mapped(), joints = target.num_joints();
+  std::string what;
+  if (mapped < std::min(8, joints / 2)) {
+    what = "most of the target follows no reference joint";
+  } else if (const std::optional<std::array<JointIndex, 2>> legs = leg_branches(target)) {
+    for (const JointIndex leg : *legs) {
+      bool any = false;
+      for (JointIndex j = leg; j < joints; ++j) any = any || (target.is_ancestor_or_self(leg, j) && m.is_mapped(j));
+      if (!any) what = "the target's leg from \"" + target.joint_name(leg) + "\" follows no reference joint";
+    }
+  }
+  if (what.empty()) return std::nullopt;
+  return "warning: " + what + " (" + std::to_string(mapped) + " of " + std::to_string(joints) +
+         " mapped; the rest keep their rest pose): give a rig for each side (--source-rig, --target-rig-map) "
+         "if their joint names differ";
+}
+
 }  // namespace
 
 RetargetPipeline::RetargetPipeline(PipelineOptions options) : options_(std::move(options)) {}
@@ -230,12 +253,12 @@ Result<const RetargetPipeline::PlanEntry*> RetargetPipeline::plan_for(const Skel
                 std::to_string(through->num_mapped()) + " target joints mapped; give a rig to choose another";
       mapping = std::move(through);
     }
-    if (!pairing.empty()) notes.push_back(std::move(pairing));
+    if (!pairing.empty()) notes.push_back("note: " + std::move(pairing));
   } else {
     const ScaleSpec spec = options_.target.scale.value_or(ScaleSpec{});
     MOTIONMILL_ASSIGN_OR_RETURN(Skeleton scaled, scale_skeleton(entry->reference, source_names, spec));
     if (inferred_source && !spec.entries.empty())
-      notes.push_back("scale groups resolved through rig preset inferred from joint names: " +
+      notes.push_back("note: scale groups resolved through rig preset inferred from joint names: " +
                       inferred_source->describe());
     entry->target = std::make_unique<Skeleton>(std::move(scaled));
     // One archive skeleton per distinct scaled body, named by its content: a name taken
@@ -246,6 +269,7 @@ Result<const RetargetPipeline::PlanEntry*> RetargetPipeline::plan_for(const Skel
     mapping = map_joints(entry->reference, given_source, *entry->target, given_source);
   }
   if (!mapping->ok()) return std::move(*mapping).take_status();
+  if (std::optional<std::string> w = sparse_mapping_warning(*entry->target, **mapping)) notes.push_back(*w);
   MOTIONMILL_ASSIGN_OR_RETURN(entry->plan, build_plan(entry->reference, *entry->target, std::move(*mapping).value(),
                                                        options_.retarget, &motion));
   plans_.push_back(std::move(entry));
@@ -267,7 +291,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
   std::vector<std::string> notes;
   Result<const PlanEntry*> entry_or = plan_for(clip.skeleton, clip.motion, notes);
   if (!entry_or.ok()) return fail(std::move(entry_or).take_status());
-  for (const std::string& n : notes) out.warnings.push_back(clip.task.source + ": note: " + n);
+  for (const std::string& n : notes) out.warnings.push_back(clip.task.source + ": " + n);
   const PlanEntry& entry = **entry_or;
   const RetargetPlan& plan = entry.plan;
   const Skeleton& target = *entry.target;

@@ -267,6 +267,56 @@ TEST(CliRetarget, CanonicalNamesPairWithAnInferredPresetsKeys) {
   EXPECT_EQ(clip_difference(*ca, *cb), "");
 }
 
+// Names of no known rig beyond the spine (limbs "UpperArm_L" style): the run completes, as the
+// spine and head do pair, but warns that most of the target follows nothing.
+TEST(CliRetarget, AMappingThatLeavesTheLimbsUnmappedIsAWarning) {
+  TempDir dir;
+  SkeletonDesc d = humanoid_desc();
+  const auto studio = [](const std::string& name) {
+    for (const char* keep : {"Hips", "Spine", "Chest", "Neck", "Head"})
+      if (name == keep) return name;
+    return name.empty() ? name : "st_" + name;
+  };
+  for (JointDesc& j : d.joints) {
+    j.name = studio(j.name);
+    j.parent = studio(j.parent);
+  }
+  const Skeleton body = build_or_die(d);
+  const std::string source = dir / "studio.bvh";
+  ASSERT_TRUE(io::write_bvh(source, body, make_humanoid_motion(body, 3, 10), {}).ok());
+  const std::vector<std::string> args = {"retarget", source, "-o", dir / "out.h5", "--target-skeleton",
+                                         data_path("skeletons/mixamo_layout.toml")};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  EXPECT_NE(r.err.find("warning: most of the target follows no reference joint (5 of 65 mapped"), std::string::npos)
+      << r.err;
+  // Only the legs unnamed (an upper-body capture's rig, say): the arms pair, the legs warn.
+  SkeletonDesc legs = humanoid_desc();
+  const auto unnamed_leg = [](const std::string& name) {
+    const bool leg = name.find("Leg") != std::string::npos || name.find("Foot") != std::string::npos ||
+                     name.find("Toes") != std::string::npos;
+    return leg ? "st_" + name : name;
+  };
+  for (JointDesc& j : legs.joints) {
+    j.name = unnamed_leg(j.name);
+    j.parent = unnamed_leg(j.parent);
+  }
+  const Skeleton legless = build_or_die(legs);
+  const std::string upper = dir / "upper.bvh";
+  ASSERT_TRUE(io::write_bvh(upper, legless, make_humanoid_motion(legless, 3, 10), {}).ok());
+  const std::vector<std::string> upper_args = {"retarget", upper, "-o", dir / "upper.h5", "--target-skeleton",
+                                               data_path("skeletons/mixamo_layout.toml")};
+  const CliResult u = run_cli(upper_args);
+  ASSERT_EQ(u.exit_code, 0) << describe(upper_args, u);
+  EXPECT_NE(u.err.find("warning: the target's leg from \"mixamorig:"), std::string::npos) << u.err;
+  // A well-mapped pair says nothing of the kind.
+  const std::vector<std::string> good = {"retarget", data_path("bvh/cmu_12_01_walk_cgspeed.bvh"), "-o",
+                                         dir / "good.h5", "--target-skeleton", data_path("skeletons/mixamo_layout.toml")};
+  const CliResult g = run_cli(good);
+  ASSERT_EQ(g.exit_code, 0) << describe(good, g);
+  EXPECT_EQ(g.err.find("warning:"), std::string::npos) << g.err;
+}
+
 // Scale groups need canonical names: a file of a known rig has them without a rig file.
 TEST(CliRetarget, ScaleGroupsWorkOnAKnownRigWithoutARigFile) {
   TempDir dir;

@@ -161,18 +161,7 @@ std::vector<JointIndex> guess_foot_joints(const Skeleton& s) {
     for (const JointIndex leg : *legs) {
       // Down the leg along its longest chain of bones, end sites included.
       JointIndex j = leg;
-      while (!s.children(j).empty()) {
-        JointIndex next = s.children(j)[0];
-        double best = -1;
-        for (const JointIndex c : s.children(j)) {
-          const double reach = s.offset(c).norm() + longest_chain_below(s, c);
-          if (reach > best) {
-            best = reach;
-            next = c;
-          }
-        }
-        j = next;
-      }
+      while (!s.children(j).empty()) j = longest_child(s, j);
       out.push_back(j);
       if (s.parent(j) != kNoParent && s.parent(j) != pelvis) out.push_back(s.parent(j));
     }

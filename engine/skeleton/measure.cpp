@@ -80,6 +80,19 @@ double longest_chain_below(const Skeleton& s, JointIndex j) {
   return best;
 }
 
+JointIndex longest_child(const Skeleton& s, JointIndex j) {
+  JointIndex next = kNoParent;
+  double best = -1.0;
+  for (const JointIndex c : s.children(j)) {
+    const double reach = s.offset(c).norm() + longest_chain_below(s, c);
+    if (reach > best) {
+      best = reach;
+      next = c;
+    }
+  }
+  return next;
+}
+
 double skeleton_height(const Skeleton& s) {
   return extent_along(rest_points_with_end_sites(s), axis_index(s.up_axis()));
 }
@@ -184,16 +197,7 @@ double slant_loss(const Skeleton& s, const std::vector<Vec3>& rest) {
       const Vec3 bone = rest[static_cast<size_t>(j)] - rest[static_cast<size_t>(s.parent(j))];
       const double length = bone.norm(), drop = -bone.dot(up);
       if (length > 0.0 && drop >= 0.5 * length) loss += length - drop;
-      // Down the longest chain (ties keep the first child).
-      JointIndex next = kNoParent;
-      double best = -1.0;
-      for (const JointIndex c : s.children(j)) {
-        const double l = s.offset(c).norm() + longest_chain_below(s, c);
-        if (l > best) {
-          best = l;
-          next = c;
-        }
-      }
+      const JointIndex next = longest_child(s, j);
       if (next == kNoParent) break;
       j = next;
     }

@@ -29,6 +29,10 @@ double skeleton_size(const Skeleton& skeleton);
 // Longest sum of bone lengths from joint j down to a tip (end sites included).
 double longest_chain_below(const Skeleton& skeleton, JointIndex j);
 
+// The child of j on that longest chain (its bone plus its own longest chain; ties keep the
+// first child), or kNoParent when j has no child.
+JointIndex longest_child(const Skeleton& skeleton, JointIndex j);
+
 // The two legs: of the pelvis's child branches, the two whose longest chains (bone
 // lengths down to a tip, end sites included) are the most alike, as a body's left and
 // right legs are and its spine (with arms and head) is not; within 25% of each other.

@@ -54,6 +54,16 @@ Constraint plant_span(JointIndex joint, long long first, long long last) {
   return c;
 }
 
+// A touch of joints a and b over frames [first, last].
+Constraint touch_span(JointIndex a, JointIndex b, long long first, long long last) {
+  Constraint c;
+  c.type = ConstraintType::kTouch;
+  c.joints = {a, b};
+  c.first = first;
+  c.last = last;
+  return c;
+}
+
 TEST(SpanRamp, EasesInAndOutSmoothly) {
   EXPECT_EQ(span_ramp(10, 10, 20, 4), 1.0);
   EXPECT_EQ(span_ramp(20, 10, 20, 4), 1.0);
@@ -233,11 +243,7 @@ TEST(ClipConstraints, AFootBeyondTheLegsReachIsTurnedIntoReachAboutItsToe) {
 
 TEST(ClipConstraints, TouchTargetsSitAroundTheUnconstrainedMidpoint) {
   Fixture fx;
-  Constraint touch;
-  touch.type = ConstraintType::kTouch;
-  touch.joints = {8, 9};
-  touch.first = 0;
-  touch.last = 39;
+  Constraint touch = touch_span(8, 9, 0, 39);
   Result<ClipConstraints> cc = ClipConstraints::build({touch}, fx.ctx);
   ASSERT_TRUE(cc.ok()) << cc.status().to_string();
   for (long long f : {0LL, 17LL, 39LL}) {
@@ -276,11 +282,7 @@ TEST(ClipConstraints, TouchDistanceScalesWithTheMappedReference) {
   std::vector<Vec3> mapped(fx.poses.positions.size());
   for (size_t i = 0; i < mapped.size(); ++i) mapped[i] = 2.0 * fx.poses.positions[i];
   fx.ctx.reference_mapped_positions = mapped;
-  Constraint touch;
-  touch.type = ConstraintType::kTouch;
-  touch.joints = {8, 9};
-  touch.first = 0;
-  touch.last = 39;
+  Constraint touch = touch_span(8, 9, 0, 39);
   Result<ClipConstraints> cc = ClipConstraints::build({touch}, fx.ctx);
   ASSERT_TRUE(cc.ok()) << cc.status().to_string();
   for (long long f : {0LL, 17LL, 39LL}) {

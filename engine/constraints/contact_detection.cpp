@@ -158,10 +158,11 @@ std::vector<JointIndex> guess_foot_joints(const Skeleton& s) {
   if (!rest_pose_stands(s)) {
     const std::optional<std::array<JointIndex, 2>> legs = leg_branches(s);
     if (!legs) return out;
+    const std::vector<double> chains = longest_chains(s);
     for (const JointIndex leg : *legs) {
       // Down the leg along its longest chain of bones, end sites included.
       JointIndex j = leg;
-      while (!s.children(j).empty()) j = longest_child(s, j);
+      while (!s.children(j).empty()) j = longest_child(s, chains, j);
       out.push_back(j);
       if (s.parent(j) != kNoParent && s.parent(j) != pelvis) out.push_back(s.parent(j));
     }
@@ -176,8 +177,9 @@ std::vector<JointIndex> guess_foot_joints(const Skeleton& s) {
   const double leg = leg_length(s);
   for (JointIndex branch : s.children(pelvis)) {
     JointIndex best = kNoParent;
+    const std::vector<char> in_branch = subtree_mask(s, branch);
     for (JointIndex j = branch; j < s.num_joints(); ++j) {
-      if (!s.is_ancestor_or_self(branch, j) || !s.children(j).empty()) continue;
+      if (!in_branch[static_cast<size_t>(j)] || !s.children(j).empty()) continue;
       if (best == kNoParent || rest[static_cast<size_t>(j)][up] < rest[static_cast<size_t>(best)][up]) best = j;
     }
     if (best == kNoParent) continue;

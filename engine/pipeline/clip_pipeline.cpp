@@ -189,8 +189,14 @@ std::optional<std::string> sparse_mapping_warning(const Skeleton& target, const 
     what = "most of the target follows no reference joint";
   } else if (const std::optional<std::array<JointIndex, 2>> legs = leg_branches(target)) {
     for (const JointIndex leg : *legs) {
-      bool any = false;
-      for (JointIndex j = leg; j < joints; ++j) any = any || (target.is_ancestor_or_self(leg, j) && m.is_mapped(j));
+      // The leg's joints in one pass: parents come before their children.
+      std::vector<char> in_leg(static_cast<size_t>(joints), 0);
+      in_leg[static_cast<size_t>(leg)] = 1;
+      bool any = m.is_mapped(leg);
+      for (JointIndex j = leg + 1; j < joints; ++j) {
+        in_leg[static_cast<size_t>(j)] = in_leg[static_cast<size_t>(target.parent(j))];
+        any = any || (in_leg[static_cast<size_t>(j)] && m.is_mapped(j));
+      }
       if (!any) what = "the target's leg from \"" + target.joint_name(leg) + "\" follows no reference joint";
     }
   }

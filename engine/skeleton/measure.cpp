@@ -80,11 +80,29 @@ double longest_chain_below(const Skeleton& s, JointIndex j) {
   return best;
 }
 
-JointIndex longest_child(const Skeleton& s, JointIndex j) {
+std::vector<char> subtree_mask(const Skeleton& s, JointIndex root) {
+  std::vector<char> in(static_cast<size_t>(s.num_joints()), 0);
+  in[static_cast<size_t>(root)] = 1;
+  for (JointIndex j = root + 1; j < s.num_joints(); ++j) in[static_cast<size_t>(j)] = in[static_cast<size_t>(s.parent(j))];
+  return in;
+}
+
+std::vector<double> longest_chains(const Skeleton& s) {
+  std::vector<double> chain(static_cast<size_t>(s.num_joints()), 0.0);
+  for (JointIndex j = s.num_joints() - 1; j >= 0; --j) {  // children come after their parents
+    const auto ju = static_cast<size_t>(j);
+    if (s.end_site(j)) chain[ju] = std::max(chain[ju], s.end_site(j)->norm());
+    if (const JointIndex p = s.parent(j); p != kNoParent)
+      chain[static_cast<size_t>(p)] = std::max(chain[static_cast<size_t>(p)], s.offset(j).norm() + chain[ju]);
+  }
+  return chain;
+}
+
+JointIndex longest_child(const Skeleton& s, std::span<const double> chains, JointIndex j) {
   JointIndex next = kNoParent;
   double best = -1.0;
   for (const JointIndex c : s.children(j)) {
-    const double reach = s.offset(c).norm() + longest_chain_below(s, c);
+    const double reach = s.offset(c).norm() + chains[static_cast<size_t>(c)];
     if (reach > best) {
       best = reach;
       next = c;
@@ -158,8 +176,9 @@ Stance measure_stance(const Skeleton& s, std::span<const Vec3> positions, std::s
   out.standing = true;
   for (const JointIndex leg : *legs) {
     double lowest = INFINITY;
+    const std::vector<char> in_leg = subtree_mask(s, leg);
     for (JointIndex j = leg; j < s.num_joints(); ++j)
-      if (s.is_ancestor_or_self(leg, j)) lowest = std::min(lowest, low[static_cast<size_t>(j)]);
+      if (in_leg[static_cast<size_t>(j)]) lowest = std::min(lowest, low[static_cast<size_t>(j)]);
     const double length = s.offset(leg).norm() + longest_chain_below(s, leg);
     if (!(top - lowest >= 0.5 * length)) out.standing = false;
   }
@@ -191,13 +210,14 @@ double slant_loss(const Skeleton& s, const std::vector<Vec3>& rest) {
   const std::optional<std::array<JointIndex, 2>> legs = leg_branches(s);
   if (!legs) return 0.0;
   const Vec3 up = Vec3::Unit(axis_index(s.up_axis()));
+  const std::vector<double> chains = longest_chains(s);
   double loss = 0.0;
   for (const JointIndex leg : *legs) {
     for (JointIndex j = leg;;) {
       const Vec3 bone = rest[static_cast<size_t>(j)] - rest[static_cast<size_t>(s.parent(j))];
       const double length = bone.norm(), drop = -bone.dot(up);
       if (length > 0.0 && drop >= 0.5 * length) loss += length - drop;
-      const JointIndex next = longest_child(s, j);
+      const JointIndex next = longest_child(s, chains, j);
       if (next == kNoParent) break;
       j = next;
     }
@@ -223,8 +243,9 @@ UpAxisGuess guess_up_axis(const Skeleton& s) {
   struct Tip { Vec3 dir; double length; JointIndex branch; };
   std::vector<Tip> tips;
   for (JointIndex c : s.children(pelvis)) {
+    const std::vector<char> in_branch = subtree_mask(s, c);
     for (JointIndex j = c; j < s.num_joints(); ++j) {
-      if (!s.is_ancestor_or_self(c, j) || !s.children(j).empty()) continue;
+      if (!in_branch[static_cast<size_t>(j)] || !s.children(j).empty()) continue;
       Vec3 tip = rest[static_cast<size_t>(j)] + s.end_site(j).value_or(Vec3::Zero());
       const Vec3 d = tip - origin;
       if (d.norm() > 0) tips.push_back({d, d.norm(), c});

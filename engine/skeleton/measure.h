@@ -29,9 +29,17 @@ double skeleton_size(const Skeleton& skeleton);
 // Longest sum of bone lengths from joint j down to a tip (end sites included).
 double longest_chain_below(const Skeleton& skeleton, JointIndex j);
 
-// The child of j on that longest chain (its bone plus its own longest chain; ties keep the
-// first child), or kNoParent when j has no child.
-JointIndex longest_child(const Skeleton& skeleton, JointIndex j);
+// [J]: 1 for `root` and every joint below it, else 0; O(joints), where a loop asking
+// is_ancestor_or_self of every joint costs joints x depth (seconds on a 40k-joint leg).
+std::vector<char> subtree_mask(const Skeleton& skeleton, JointIndex root);
+
+// longest_chain_below of every joint at once, in O(joints) ([J]).
+std::vector<double> longest_chains(const Skeleton& skeleton);
+
+// The child of j on its longest chain (its bone plus its own longest chain; ties keep the
+// first child), or kNoParent when j has no child. `chains`: longest_chains(skeleton), so
+// that walking a leg down is linear in its length.
+JointIndex longest_child(const Skeleton& skeleton, std::span<const double> chains, JointIndex j);
 
 // The two legs: of the pelvis's child branches, the two whose longest chains (bone
 // lengths down to a tip, end sites included) are the most alike, as a body's left and

@@ -1,4 +1,5 @@
 // `motionmill inspect FILE.(bvh|h5)`: what is in a motion file or an archive.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -72,8 +73,12 @@ int inspect_bvh(const std::string& path) {
   for (JointIndex j = 0; j < s.num_joints(); ++j) {
     if (j > 0) depth[static_cast<size_t>(j)] = depth[static_cast<size_t>(s.parent(j))] + 1;
     const Vec3& o = s.offset(j);
-    std::printf("    %*s%s  offset (%.6g %.6g %.6g)  channels", 2 * depth[static_cast<size_t>(j)], "",
-                s.joint_name(j).c_str(), o.x(), o.y(), o.z());
+    // Indentation stops at 32 levels (a 100k-joint chain printed 10 GB of spaces).
+    constexpr int kMaxIndent = 32;
+    const int d = depth[static_cast<size_t>(j)];
+    std::printf("    %*s%s%s  offset (%.6g %.6g %.6g)  channels", 2 * std::min(d, kMaxIndent), "",
+                d > kMaxIndent ? ("[depth " + std::to_string(d) + "] ").c_str() : "", s.joint_name(j).c_str(), o.x(),
+                o.y(), o.z());
     for (io::BvhChannel c : bvh->channels[static_cast<size_t>(j)].channels) std::printf(" %s", channel_name(c));
     if (bvh->channels[static_cast<size_t>(j)].channels.empty()) std::printf(" (none)");
     if (s.end_site(j)) std::printf("  + End Site");

@@ -64,6 +64,20 @@ TEST(Skeleton, MeasuresHeightLegLengthAndUpAxis) {
   EXPECT_EQ(up.sign, 1);
 }
 
+// The all-joints chain lengths equal the per-joint ones, and longest_child follows them.
+TEST(Skeleton, LongestChainsMatchThePerJointMeasure) {
+  Result<Skeleton> s = build_skeleton(small_humanoid());
+  ASSERT_TRUE(s.ok());
+  const std::vector<double> chains = longest_chains(*s);
+  ASSERT_EQ(chains.size(), static_cast<size_t>(s->num_joints()));
+  for (JointIndex j = 0; j < s->num_joints(); ++j)
+    EXPECT_DOUBLE_EQ(chains[static_cast<size_t>(j)], longest_chain_below(*s, j)) << s->joint_name(j);
+  // From the hips: a leg (0.1 + 0.5 + 0.45 + its 0.11 end site) beats the spine with the
+  // arm (0.3 + 0.28 + 0.5); of the two equal legs the first.
+  EXPECT_EQ(s->joint_name(longest_child(*s, chains, 0)), "LeftUpLeg");
+  EXPECT_EQ(longest_child(*s, chains, *s->find("LeftHand")), kNoParent);
+}
+
 // Helper joints beside the body under a static root (as Unreal's ik_foot_root and
 // ik_hand_root): the pelvis is still Hips, so the body stands and its legs are its legs.
 TEST(Skeleton, HelperJointsAtTheRootDoNotMoveThePelvis) {

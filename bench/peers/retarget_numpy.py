@@ -7,7 +7,7 @@ rotations with scipy.spatial.transform.Rotation, vectorised over frames (one cal
 joint); FK vectorised over frames (one einsum per joint); target = the same skeleton with
 scaled bones (--scale GROUP=F, groups arms/legs by CMU or meta27 names); rotations copied
 onto it (the seed's transfer: both rest poses are the same shape); root translation scaled
-by the leg ratio about the first-frame pelvis on the floor; positions and local quaternions
+by the leg ratio about the world origin (motionmill's leg_ratio); positions and local quaternions
 written with np.save (float32).
 Constraints (--contacts feet|touch): per constrained frame, scipy.optimize.least_squares
 (numeric Jacobian with the block-diagonal sparsity, --batch frames per call) over rotation-vector updates of the
@@ -235,8 +235,7 @@ def process(path, args, out_dir, state):
     floor = np.percentile(ref_x[:, :, 1].min(axis=1), 2)
     target = scaled_offsets(names, parents, offsets, args.scale)
     ratio = leg_length(names, target) / leg_length(names, offsets)
-    origin = np.array([root[0, 0], floor, root[0, 2]])
-    troot = origin + ratio * (root - origin)
+    troot = ratio * root
     _, x = fk(parents, target, rot, troot)
     nf = data.shape[0]
     constrained = []
@@ -256,7 +255,7 @@ def process(path, args, out_dir, state):
         a, b = args.touch_frames
         for f in range(a, min(b, nf - 1) + 1):
             mid = (x[f, lh] + x[f, rh]) / 2
-            half = (ref_x[f, lh] - ref_x[f, rh]) / 2
+            half = ratio * (ref_x[f, lh] - ref_x[f, rh]) / 2
             constrained.append((f, [lh, rh], np.array([mid + half, mid - half])))
     by_frame = {}
     for f, js, tg in constrained:

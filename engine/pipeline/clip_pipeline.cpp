@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -189,14 +190,9 @@ std::optional<std::string> sparse_mapping_warning(const Skeleton& target, const 
     what = "most of the target follows no reference joint";
   } else if (const std::optional<std::array<JointIndex, 2>> legs = leg_branches(target)) {
     for (const JointIndex leg : *legs) {
-      // The leg's joints in one pass: parents come before their children.
-      std::vector<char> in_leg(static_cast<size_t>(joints), 0);
-      in_leg[static_cast<size_t>(leg)] = 1;
-      bool any = m.is_mapped(leg);
-      for (JointIndex j = leg + 1; j < joints; ++j) {
-        in_leg[static_cast<size_t>(j)] = in_leg[static_cast<size_t>(target.parent(j))];
-        any = any || (in_leg[static_cast<size_t>(j)] && m.is_mapped(j));
-      }
+      const std::vector<char> in_leg = subtree_mask(target, leg);
+      bool any = false;
+      for (JointIndex j = leg; j < joints; ++j) any = any || (in_leg[static_cast<size_t>(j)] && m.is_mapped(j));
       if (!any) what = "the target's leg from \"" + target.joint_name(leg) + "\" follows no reference joint";
     }
   }
@@ -249,8 +245,10 @@ Result<const RetargetPipeline::PlanEntry*> RetargetPipeline::plan_for(const Skel
     const std::pair<const Rig*, const Rig*> candidates[] = {
         {source_names, target_names}, {source_names, given_target}, {given_source, target_names}};
     std::string pairing;
-    for (const auto& [s, t] : candidates) {
+    for (size_t i = 0; i < std::size(candidates); ++i) {
+      const auto [s, t] = candidates[i];
       if ((s == given_source && t == given_target) || (s == nullptr && t == nullptr)) continue;
+      if (std::find(candidates, candidates + i, candidates[i]) != candidates + i) continue;  // tried already
       Result<JointMapping> through = map_joints(reference, s, *entry->target, t);
       if (!through.ok() || (mapping->ok() && through->num_mapped() <= (*mapping)->num_mapped())) continue;
       pairing = "joints paired through rig presets (reference: " +

@@ -29,14 +29,16 @@ std::vector<int> subtree_sizes(const Skeleton& s) {
 
 // Whether two children of j look like a left and a right leg by topology alone: as many
 // joints below each (at least a knee and an ankle), and chains of about one length.
-bool mirrored_pair_below(const Skeleton& s, const std::vector<int>& size, JointIndex j) {
+// `chains`: longest_chains(s).
+bool mirrored_pair_below(const Skeleton& s, const std::vector<int>& size, const std::vector<double>& chains,
+                         JointIndex j) {
   const std::span<const JointIndex> c = s.children(j);
   for (size_t a = 0; a < c.size(); ++a)
     for (size_t b = a + 1; b < c.size(); ++b) {
       const int na = size[static_cast<size_t>(c[a])];
       if (na < 3 || na != size[static_cast<size_t>(c[b])]) continue;
-      const double la = s.offset(c[a]).norm() + longest_chain_below(s, c[a]);
-      const double lb = s.offset(c[b]).norm() + longest_chain_below(s, c[b]);
+      const double la = s.offset(c[a]).norm() + chains[static_cast<size_t>(c[a])];
+      const double lb = s.offset(c[b]).norm() + chains[static_cast<size_t>(c[b])];
       if (la > 0.0 && lb > 0.0 && std::abs(la - lb) <= 0.25 * std::max(la, lb)) return true;
     }
   return false;
@@ -47,7 +49,8 @@ JointIndex pelvis_joint(const Skeleton& s) {
   if (s.num_joints() == 0) return 0;
   const JointIndex j = first_branching(s, 0);
   const std::vector<int> size = subtree_sizes(s);
-  if (mirrored_pair_below(s, size, j)) return j;
+  const std::vector<double> chains = longest_chains(s);
+  if (mirrored_pair_below(s, size, chains, j)) return j;
   // Helper joints beside the body at its top (Unreal's ik_foot_root and ik_hand_root
   // under `root`, props): when one branch holds three quarters of the joints and the legs
   // hang from it, its first branching joint is the pelvis. (A body's spine, arms and head
@@ -56,7 +59,7 @@ JointIndex pelvis_joint(const Skeleton& s) {
   for (const JointIndex c : s.children(j)) {
     if (4 * size[static_cast<size_t>(c)] < 3 * below) continue;
     const JointIndex k = first_branching(s, c);
-    if (mirrored_pair_below(s, size, k)) return k;
+    if (mirrored_pair_below(s, size, chains, k)) return k;
   }
   return j;
 }

@@ -91,6 +91,18 @@ TEST(BvhParallel, OneAndTwoThreadsGiveTheSerialBits) {
   EXPECT_EQ(serial->motion.root_translations.back().x(), (kFrames - 1) % 997 * 0.01);
 }
 
+// The parallel parse of `text` fails as the serial one did: the same message and code at 1
+// and 2 threads.
+void expect_the_serial_failure_at_any_thread_count(const std::string& text, const Status& serial) {
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    Result<BvhData> par = parse_with_threads(text, threads, parallel_options());
+    ASSERT_FALSE(par.ok());
+    EXPECT_EQ(par.status().to_string(), serial.to_string());
+    EXPECT_EQ(par.status().code(), serial.code());
+  }
+}
+
 TEST(BvhParallel, ALateBadValueReportsTheSameLineAtAnyThreadCount) {
   std::string text = synthetic_clip(kFrames, kFrames);
   // Corrupt the row of frame 18'500: find its line from the end of the text.
@@ -111,13 +123,7 @@ TEST(BvhParallel, ALateBadValueReportsTheSameLineAtAnyThreadCount) {
   EXPECT_EQ(serial.status().context().frame, bad_frame);
   EXPECT_EQ(serial.status().context().joint, "Hips");
   EXPECT_GT(serial.status().context().line, bad_frame + 24);
-  for (int threads : {1, 2}) {
-    SCOPED_TRACE(threads);
-    Result<BvhData> par = parse_with_threads(text, threads, parallel_options());
-    ASSERT_FALSE(par.ok());
-    EXPECT_EQ(par.status().to_string(), serial.status().to_string());
-    EXPECT_EQ(par.status().code(), serial.status().code());
-  }
+  expect_the_serial_failure_at_any_thread_count(text, serial.status());
 }
 
 // A translation beyond BvhReadOptions::max_abs_translation late in a long clip: the same
@@ -133,13 +139,7 @@ TEST(BvhParallel, ALateTranslationOutOfRangeReportsTheSameLine) {
   EXPECT_EQ(serial.status().context().joint, "Hips");
   EXPECT_NE(serial.status().message().find("Yposition: value \"9e99\" is out of range"), std::string::npos)
       << serial.status().to_string();
-  for (int threads : {1, 2}) {
-    SCOPED_TRACE(threads);
-    Result<BvhData> par = parse_with_threads(text, threads, parallel_options());
-    ASSERT_FALSE(par.ok());
-    EXPECT_EQ(par.status().to_string(), serial.status().to_string());
-    EXPECT_EQ(par.status().code(), serial.status().code());
-  }
+  expect_the_serial_failure_at_any_thread_count(text, serial.status());
 }
 
 TEST(BvhParallel, TruncatedAndExtraRowsMatchTheSerialMessages) {

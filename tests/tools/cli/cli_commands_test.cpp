@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <regex>
 
@@ -267,21 +268,25 @@ TEST(CliRetarget, CanonicalNamesPairWithAnInferredPresetsKeys) {
   EXPECT_EQ(clip_difference(*ca, *cb), "");
 }
 
+// The canonical humanoid with every joint renamed by `rename` (the root's empty parent kept).
+Skeleton renamed_humanoid(const std::function<std::string(const std::string&)>& rename) {
+  SkeletonDesc d = humanoid_desc();
+  for (JointDesc& j : d.joints) {
+    j.name = rename(j.name);
+    if (!j.parent.empty()) j.parent = rename(j.parent);
+  }
+  return build_or_die(d);
+}
+
 // Names of no known rig beyond the spine (limbs "UpperArm_L" style): the run completes, as the
 // spine and head do pair, but warns that most of the target follows nothing.
 TEST(CliRetarget, AMappingThatLeavesTheLimbsUnmappedIsAWarning) {
   TempDir dir;
-  SkeletonDesc d = humanoid_desc();
-  const auto studio = [](const std::string& name) {
+  const Skeleton body = renamed_humanoid([](const std::string& name) {
     for (const char* keep : {"Hips", "Spine", "Chest", "Neck", "Head"})
       if (name == keep) return name;
-    return name.empty() ? name : "st_" + name;
-  };
-  for (JointDesc& j : d.joints) {
-    j.name = studio(j.name);
-    j.parent = studio(j.parent);
-  }
-  const Skeleton body = build_or_die(d);
+    return "st_" + name;
+  });
   const std::string source = dir / "studio.bvh";
   ASSERT_TRUE(io::write_bvh(source, body, make_humanoid_motion(body, 3, 10), {}).ok());
   const std::vector<std::string> args = {"retarget", source, "-o", dir / "out.h5", "--target-skeleton",
@@ -291,17 +296,11 @@ TEST(CliRetarget, AMappingThatLeavesTheLimbsUnmappedIsAWarning) {
   EXPECT_NE(r.err.find("warning: most of the target follows no reference joint (5 of 65 mapped"), std::string::npos)
       << r.err;
   // Only the legs unnamed (an upper-body capture's rig, say): the arms pair, the legs warn.
-  SkeletonDesc legs = humanoid_desc();
-  const auto unnamed_leg = [](const std::string& name) {
+  const Skeleton legless = renamed_humanoid([](const std::string& name) {
     const bool leg = name.find("Leg") != std::string::npos || name.find("Foot") != std::string::npos ||
                      name.find("Toes") != std::string::npos;
     return leg ? "st_" + name : name;
-  };
-  for (JointDesc& j : legs.joints) {
-    j.name = unnamed_leg(j.name);
-    j.parent = unnamed_leg(j.parent);
-  }
-  const Skeleton legless = build_or_die(legs);
+  });
   const std::string upper = dir / "upper.bvh";
   ASSERT_TRUE(io::write_bvh(upper, legless, make_humanoid_motion(legless, 3, 10), {}).ok());
   const std::vector<std::string> upper_args = {"retarget", upper, "-o", dir / "upper.h5", "--target-skeleton",

@@ -15,6 +15,23 @@ Status invalid(std::string msg) { return error(ErrorCode::kInvalidArgument, std:
 
 Vec3 up_vector(Axis a) { return Vec3::Unit(axis_index(a)); }
 
+// Depth of every joint (the root's 0); parents come before their children.
+std::vector<int> joint_depths(const Skeleton& s) {
+  std::vector<int> depth(static_cast<size_t>(s.num_joints()), 0);
+  for (JointIndex j = 1; j < s.num_joints(); ++j) depth[static_cast<size_t>(j)] = depth[static_cast<size_t>(s.parent(j))] + 1;
+  return depth;
+}
+
+// True when `below` is a descendant of `above` but not its child: the chain between them
+// passes through at least one other joint. Walks depth(below) - depth(above) parents.
+bool reaches_through_unmapped(const Skeleton& s, const std::vector<int>& depth, JointIndex above, JointIndex below) {
+  const int steps = depth[static_cast<size_t>(below)] - depth[static_cast<size_t>(above)];
+  if (steps < 2) return false;
+  JointIndex j = below;
+  for (int i = 0; i < steps; ++i) j = s.parent(j);
+  return j == above;
+}
+
 }  // namespace
 
 Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& target, JointMapping mapping,
@@ -71,6 +88,8 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
 
   // Retarget pose, top-down.
   plan.retarget_pose_global.assign(static_cast<size_t>(num_tgt), Quat::Identity());
+  plan.swing_child.assign(static_cast<size_t>(num_tgt), kNoParent);
+  plan.swing_bone.assign(static_cast<size_t>(num_tgt), Vec3::Zero());
   if (options.rest_alignment == RestAlignment::kBoneDirection) {
     const std::vector<Vec3> target_rest = target.rest_positions();
     const double tol = 1e-9 * std::max({skeleton_size(target), skeleton_size(reference), 1e-300});
@@ -81,6 +100,7 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
     }
     std::vector<Vec3> from, to;
     std::vector<double> weights;
+    const std::vector<int> reference_depth = joint_depths(reference);
     for (JointIndex k = 0; k < num_tgt; ++k) {
       const auto ku = static_cast<size_t>(k);
       const JointIndex p = target.parent(k);
@@ -91,11 +111,13 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
         to.clear();
         weights.clear();
         const JointIndex rk = m.reference_of_target[ku];
+        JointIndex single_child = kNoParent;  // the child of the one-bone case
         for (JointIndex d : mapped_children[ku]) {
           const Vec3 t_bone = target_rest[static_cast<size_t>(d)] - target_rest[ku];
           const Vec3 r_bone = neutral_pos[static_cast<size_t>(m.reference_of_target[static_cast<size_t>(d)])] -
                               neutral_pos[static_cast<size_t>(rk)];
           if (t_bone.norm() <= tol || r_bone.norm() <= tol) continue;
+          single_child = d;
           from.push_back(t_bone);
           to.push_back(r_bone);
           weights.push_back(t_bone.norm());
@@ -104,6 +126,11 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
           pose = kabsch(from, to, weights, parent_pose);
         } else if (from.size() == 1) {
           pose = rotation_between(parent_pose * from[0], to[0]) * parent_pose;
+          const JointIndex d = single_child;
+          if (reaches_through_unmapped(reference, reference_depth, rk, m.reference_of_target[static_cast<size_t>(d)])) {
+            plan.swing_child[ku] = d;
+            plan.swing_bone[ku] = from[0];
+          }
         }
       }
       plan.retarget_pose_global[ku] = pose.normalized();

@@ -13,6 +13,14 @@
 //     P^_parent for |D| = 0;
 //   - k unmapped: P^_parent (it keeps its rest shape relative to its parent).
 // Zero-length bones on either side carry no direction and are left out of the fits.
+//
+// Chains through unmapped reference joints (CMU's Neck1 between Neck and Head; a spine
+// with more joints than the target's): when a mapped target joint k has exactly one mapped
+// child d and ref(d) lies below ref(k) but is not its child, the rotations of the reference
+// joints in between would be lost (Neck1's turn moved no target bone: 10-14 degrees at
+// the head). transfer then swings G^_k per frame, the minimal rotation, so that the bone
+// k -> d points along the posed reference chain ref(k) -> ref(d), as Algorithm 1 does for a
+// one-child joint; k keeps ref(k)'s twist about that bone.
 // With rest alignment "none" P^ is identity (the seed: local rotations are copied).
 //
 // Up axis: the reference world is rotated into the target's by the minimal rotation
@@ -70,6 +78,11 @@ struct RetargetPlan {
   std::vector<std::uint8_t> target_translated;
   // [J_target] nearest mapped proper ancestor of each target joint (kNoParent: none).
   std::vector<JointIndex> target_mapped_ancestor;
+  // [J_target] the chain swing (see the top of this file): swing_child[k] = d, or
+  // kNoParent when k is not swung; swing_bone[k] = the target's rest vector k -> d, in k's
+  // frame (the joints between k and d keep their rest shape relative to k).
+  std::vector<JointIndex> swing_child;
+  std::vector<Vec3> swing_bone;
   // Target over reference leg: leg_length of each when both rest poses stand
   // (rest_pose_stands), else leg_chain_length of each.
   double leg_ratio = 1;

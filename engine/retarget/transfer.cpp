@@ -78,14 +78,27 @@ inline QuatLanes broadcast(const Quat& q) {
   return out;
 }
 
+// The chain swing (RetargetPlan::swing_child): g (G^_k, target world) turned by the minimal
+// rotation that points its bone (in k's frame) along the posed reference chain.
+inline Quat swing_to_chain(const Quat& g, const Vec3& bone, const Vec3& chain) {
+  return rotation_between(g * bone, chain) * g;
+}
+Vec3 reference_chain(const RetargetPlan& plan, const Poses& poses, long long f, size_t k) {
+  const JointIndex rk = plan.mapping.reference_of_target[k];
+  const JointIndex rd = plan.mapping.reference_of_target[static_cast<size_t>(plan.swing_child[k])];
+  return plan.world_from_reference * (poses.position(f, rd) - poses.position(f, rk));
+}
+
 // The bone_direction transfer of the rotations of frames [first, end) when no non-root
 // target joint is translated: for a mapped joint G_k = w * G_ref(f, r) * tail_k, for an
 // unmapped one G_k = G_parent * pose_local_k; stored L_k = canonical(normalise(G_parent^-1 G_k)).
 // Each frame is computed from its own inputs only, whichever lane it lands in.
-void transfer_rotations_in_lanes(const Skeleton& tgt, const std::vector<JointIndex>& ref_of, const Quat& w,
-                                 const std::vector<Quat>& align_tail, const std::vector<Quat>& pose_local,
-                                 const Poses& reference_poses, long long first, long long end,
-                                 std::vector<QuatLanes>& global, Motion& out_target) {
+void transfer_rotations_in_lanes(const RetargetPlan& plan, const std::vector<Quat>& align_tail,
+                                 const std::vector<Quat>& pose_local, const Poses& reference_poses, long long first,
+                                 long long end, std::vector<QuatLanes>& global, Motion& out_target) {
+  const Skeleton& tgt = *plan.target;
+  const std::vector<JointIndex>& ref_of = plan.mapping.reference_of_target;
+  const Quat& w = plan.world_from_reference;
   const int nj = tgt.num_joints();
   const QuatLanes w_lanes = broadcast(w);
   for (long long f0 = first; f0 < end; f0 += kLanes) {
@@ -107,6 +120,16 @@ void transfer_rotations_in_lanes(const Skeleton& tgt, const std::vector<JointInd
         QuatLanes t;
         mul_lanes(ref, broadcast(align_tail[ku]), t);
         mul_lanes(w_lanes, t, g);
+        if (plan.swing_child[ku] != kNoParent) {
+          for (int l = 0; l < kLanes; ++l) {  // scalar: only the few swung joints come here
+            const Quat q = swing_to_chain(Quat(g.w[l], g.x[l], g.y[l], g.z[l]), plan.swing_bone[ku],
+                                          reference_chain(plan, reference_poses, f0 + std::min(l, n - 1), ku));
+            g.w[l] = q.w();
+            g.x[l] = q.x();
+            g.y[l] = q.y();
+            g.z[l] = q.z();
+          }
+        }
       } else if (p == kNoParent) {
         g = broadcast(pose_local[ku]);
       } else {
@@ -198,7 +221,8 @@ Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& 
   if (plan.mapping.reference_of_target.size() != static_cast<size_t>(num_tgt) ||
       plan.retarget_pose_global.size() != static_cast<size_t>(num_tgt) ||
       plan.target_translated.size() != static_cast<size_t>(num_tgt) ||
-      plan.reference_neutral_global.size() != static_cast<size_t>(num_ref))
+      plan.reference_neutral_global.size() != static_cast<size_t>(num_ref) ||
+      plan.swing_child.size() != static_cast<size_t>(num_tgt) || plan.swing_bone.size() != static_cast<size_t>(num_tgt))
     return invalid("plan: sizes do not match its skeletons (use build_plan)");
   if (out_target.num_joints != num_tgt || out_target.num_frames() != num_frames ||
       out_target.local_rotations.size() != static_cast<size_t>(num_frames * num_tgt))
@@ -242,8 +266,8 @@ Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& 
 
   if (align && !any_joint_translated) {
     std::vector<QuatLanes> lanes(nt);
-    transfer_rotations_in_lanes(tgt, ref_of, w, align_tail, pose_local, reference_poses, range.first, range.end(),
-                                lanes, out_target);
+    transfer_rotations_in_lanes(plan, align_tail, pose_local, reference_poses, range.first, range.end(), lanes,
+                                out_target);
     const JointIndex r0 = ref_of[0];
     for (long long f = range.first; f < range.end(); ++f)
       out_target.root_translations[static_cast<size_t>(f)] =
@@ -261,6 +285,8 @@ Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& 
       if (align) {
         if (r != kNoParent) {
           g = w * (reference_poses.global_rotation(f, r) * align_tail[ku]);
+          if (plan.swing_child[ku] != kNoParent)
+            g = swing_to_chain(g, plan.swing_bone[ku], reference_chain(plan, reference_poses, f, ku));
         } else {
           g = p == kNoParent ? pose_local[ku] : global[static_cast<size_t>(p)] * pose_local[ku];
         }

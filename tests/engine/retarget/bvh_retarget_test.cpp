@@ -284,13 +284,28 @@ TEST(BvhRetarget, CmuWalkOntoUnrealAndXsensLayoutsThroughTheirPresets) {
     // rides at the reference's height times the leg ratio.
     EXPECT_NEAR(there.metrics.root_height_ratio, there.plan.leg_ratio, 1e-9 * there.plan.leg_ratio);
     EXPECT_LE(there.metrics.mean_direction_error_deg, 10.0);
+    // The walk's Neck1 has no counterpart: the target's neck bone follows the reference's
+    // Neck -> Neck1 -> Head chain in every frame (it followed Neck alone: 10-14 degrees off).
+    const auto joint_of = [&](const std::string& key) {
+      for (const auto& [k, joint] : in.layout_rig.map)
+        if (k == key) return *body.find(joint);
+      return kNoParent;
+    };
+    const JointIndex neck = joint_of("Neck"), head = joint_of("Head");
+    ASSERT_NE(neck, kNoParent);
+    ASSERT_EQ(there.plan.swing_child[static_cast<size_t>(neck)], head);
+    const JointIndex ref_neck = there.plan.mapping.reference_of_target[static_cast<size_t>(neck)];
+    const JointIndex ref_head = there.plan.mapping.reference_of_target[static_cast<size_t>(head)];
+    for (long long f = 0; f < there.motion.num_frames(); ++f) {
+      const Vec3 bone = there.poses.position(f, head) - there.poses.position(f, neck);
+      const Vec3 chain = there.plan.world_from_reference *
+                         (there.reference_poses.position(f, ref_head) - there.reference_poses.position(f, ref_neck));
+      ASSERT_LE(std::atan2(bone.cross(chain).norm(), bone.dot(chain)), 1e-9) << "frame " << f;
+    }
     // Each toe's rise above its lowest point over the walk is the reference toe's, scaled
     // (each measured along its own body's up axis: the walk is Y-up, the mannequin Z-up).
     for (const char* key : {"LeftToes", "RightToes"}) {
-      std::string name;
-      for (const auto& [k, joint] : in.layout_rig.map)
-        if (k == key) name = joint;
-      const JointIndex t = *body.find(name);
+      const JointIndex t = joint_of(key);
       const JointIndex r = there.plan.mapping.reference_of_target[static_cast<size_t>(t)];
       ASSERT_NE(r, kNoParent) << key;
       const int tu = axis_index(body.up_axis()), ru = axis_index(in.walk.skeleton.up_axis());

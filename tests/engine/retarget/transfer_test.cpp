@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "engine/retarget/target_scale.h"
 #include "tests/engine/retarget/humanoid_fixture.h"
 #include "tests/engine/retarget/retarget_helpers.h"
@@ -129,6 +131,49 @@ TEST(Transfer, RestAlignmentHandlesAPoseTarget) {
   const test::RetargetRun copied = run_retarget(ref, clip, apose, with_root(RootMode::Kind::kLegRatio, RestAlignment::kNone));
   EXPECT_GT(max_distance(copied.poses.positions, x), 0.05 * height);
   EXPECT_GT(copied.metrics.max_direction_error_deg, 40.0);
+}
+
+// A reference with a joint the target lacks (CMU's Neck1: "UpperNeck" halves the humanoid's
+// Neck -> Head bone): its rotation must still move the target's head. The target's Neck
+// swings so that Neck -> Head points along the reference chain (which bends, so the rigid
+// target bone is longer than the chord); the head keeps the reference head's rotation and
+// every other joint lands on its reference joint. Both transfer paths (moving root: lanes;
+// static root: per frame).
+TEST(Transfer, AReferenceJointTheTargetLacksStillTurnsTheTargetBone) {
+  for (const bool static_root : {false, true}) {
+    SCOPED_TRACE(static_root ? "static root" : "moving root");
+    const Skeleton target = make_humanoid(static_root);
+    SkeletonDesc desc = target.to_desc();
+    desc.name = "humanoid_with_upper_neck";
+    const auto head = static_cast<size_t>(*target.find("Head"));
+    desc.joints[head].parent = "UpperNeck";
+    desc.joints[head].offset *= 0.5;
+    desc.joints.insert(desc.joints.begin() + static_cast<long>(head), JointDesc{"UpperNeck", "Neck", desc.joints[head].offset, std::nullopt});
+    const Skeleton ref = test::build_or_die(desc);
+    const Motion clip = make_humanoid_motion(ref, 41, 29);  // UpperNeck turns up to ~100 degrees
+    const test::RetargetRun run = run_retarget(ref, clip, target);
+    const JointIndex neck = *target.find("Neck");
+    EXPECT_EQ(run.plan.swing_child[static_cast<size_t>(neck)], *target.find("Head"));
+    EXPECT_EQ(std::count_if(run.plan.swing_child.begin(), run.plan.swing_child.end(),
+                            [](JointIndex d) { return d != kNoParent; }),
+              1);
+    const JointIndex target_head = *target.find("Head"), ref_head = *ref.find("Head"), ref_neck = *ref.find("Neck");
+    for (long long f = 0; f < clip.num_frames(); ++f) {
+      for (JointIndex k = 0; k < target.num_joints(); ++k) {
+        if (k == target_head) continue;
+        ASSERT_LE((run.poses.position(f, k) - run.reference_poses.position(f, *ref.find(target.joint_name(k)))).norm(),
+                  1e-9)
+            << "frame " << f << " joint " << target.joint_name(k);
+      }
+      const Vec3 t_bone = run.poses.position(f, target_head) - run.poses.position(f, neck);
+      const Vec3 r_chain = run.reference_poses.position(f, ref_head) - run.reference_poses.position(f, ref_neck);
+      EXPECT_LE(std::atan2(t_bone.cross(r_chain).norm(), t_bone.dot(r_chain)), 1e-9) << "frame " << f;
+      EXPECT_TRUE(test::quat_near(run.poses.global_rotation(f, target_head),
+                                  run.reference_poses.global_rotation(f, ref_head), 1e-9));
+    }
+    EXPECT_LE(run.metrics.max_direction_error_deg, 1e-6);
+    EXPECT_LE(run.metrics.max_bone_length_error, 1e-12);
+  }
 }
 
 TEST(Transfer, CopyRootKeepsTranslationExactly) {

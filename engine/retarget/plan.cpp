@@ -145,7 +145,12 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
     const bool animated = reference_motion != nullptr &&
                           reference_motion->translation_animated.size() == static_cast<size_t>(num_ref) &&
                           reference_motion->translation_animated[static_cast<size_t>(r)] != 0;
-    if (r == 0 || animated) plan.target_translated[static_cast<size_t>(k)] = 1;
+    // The topmost mapped joint below an unmapped (static) target root carries the body's
+    // place even when its reference joint is not the reference root: Biped's translation is
+    // on "Bip01" above "Bip01 Pelvis", and the mannequin's pelvis mapped to the latter stayed
+    // at the origin.
+    const bool topmost = plan.target_mapped_ancestor[static_cast<size_t>(k)] == kNoParent;
+    if (r == 0 || animated || topmost) plan.target_translated[static_cast<size_t>(k)] = 1;
   }
 
   if (options.root.kind == RootMode::Kind::kLegRatio) {

@@ -71,8 +71,9 @@ struct RetargetPlan {
   std::vector<Quat> reference_neutral_global;
   // P^_k [J_target]: global rotations of the target's retarget pose (target world).
   std::vector<Quat> retarget_pose_global;
-  // [J_target] 1 where the target joint gets a per-frame translation: the root, and every
-  // joint whose mapped reference joint is the reference root or has an animated
+  // [J_target] 1 where the target joint gets a per-frame translation: the root, every
+  // mapped joint without a mapped proper ancestor (the pelvis below an unmapped root), and
+  // every joint whose mapped reference joint is the reference root or has an animated
   // translation in the motion given to build_plan (transfer re-derives this for the
   // motion it is given, see translated_target_joints).
   std::vector<std::uint8_t> target_translated;

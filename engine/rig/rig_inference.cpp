@@ -5,6 +5,7 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/rig/humanoid_inference.h"
 #include "engine/rig/mapping.h"
 
 namespace motionmill {
@@ -49,16 +50,25 @@ std::optional<InferredRig> fit(const Skeleton& skeleton, const Rig& preset) {
 }  // namespace
 
 std::string InferredRig::describe() const {
+  if (from_hierarchy) return "humanoid (" + std::to_string(matched) + " joints named from the hierarchy, no preset fits)";
   return rig.name + " (" + std::to_string(matched) + " of " + std::to_string(listed) + " entries)";
 }
 
-std::optional<InferredRig> infer_rig(const Skeleton& skeleton, std::span<const Rig> known) {
+std::optional<InferredRig> infer_preset(const Skeleton& skeleton, std::span<const Rig> known) {
   std::optional<InferredRig> best;
   for (const Rig& preset : known) {
     std::optional<InferredRig> candidate = fit(skeleton, preset);
     if (candidate && (!best || candidate->matched > best->matched)) best = std::move(candidate);
   }
   return best;
+}
+
+std::optional<InferredRig> infer_rig(const Skeleton& skeleton, std::span<const Rig> known) {
+  if (std::optional<InferredRig> preset = infer_preset(skeleton, known)) return preset;
+  std::optional<Rig> humanoid = infer_humanoid_rig(skeleton);
+  if (!humanoid) return std::nullopt;
+  const int entries = static_cast<int>(humanoid->map.size());
+  return InferredRig{std::move(*humanoid), entries, entries, true};
 }
 
 }  // namespace motionmill

@@ -10,7 +10,8 @@
 // presets the one naming the most joints wins; ties go to the one found first. The result
 // keeps only the entries that name a joint (a file without fingers still fits a preset
 // with fingers), under the skeleton's own joint names. Only the name map is taken: the
-// preset's up axis and unit stay the file's.
+// preset's up axis and unit stay the file's. When no preset fits, the joints are named from
+// the hierarchy and keywords (humanoid_inference.h), and the rig is called "humanoid".
 
 #include <optional>
 #include <span>
@@ -25,11 +26,15 @@ struct InferredRig {
   Rig rig;          // named after the preset; entries that name a joint of the skeleton
   int listed = 0;   // entries the preset lists
   int matched = 0;  // of them, entries that name a joint (rig.map.size())
+  bool from_hierarchy = false;  // no preset fitted: infer_humanoid_rig named the joints
 
   // "cmu_adcmu (31 of 31 entries)", for notes.
   std::string describe() const;
 };
 
+// The best fitting preset, else the hierarchy's naming (from_hierarchy), else nullopt.
 std::optional<InferredRig> infer_rig(const Skeleton& skeleton, std::span<const Rig> known);
+// The presets only.
+std::optional<InferredRig> infer_preset(const Skeleton& skeleton, std::span<const Rig> known);
 
 }  // namespace motionmill

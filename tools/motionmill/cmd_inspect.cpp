@@ -62,6 +62,12 @@ int inspect_bvh(const std::string& path) {
   const std::optional<InferredRig> rig = known.ok() ? infer_rig(s, *known) : std::nullopt;
   std::printf("  rig (inferred from joint names): %s\n",
               rig ? rig->describe().c_str() : "none of the shipped presets (give a rig file)");
+  if (rig && rig->from_hierarchy) {
+    // Guessed names deserve a look: a rig file with these lines, corrected, takes over.
+    std::printf("  canonical keys (a rig file's [map] may correct them):");
+    for (const auto& [key, joint] : rig->rig.map) std::printf(" %s=\"%s\"", key.c_str(), joint.c_str());
+    std::printf("\n");
+  }
   if (bvh->motion.has_joint_translations()) {
     std::printf("  per-frame translations on:");
     for (JointIndex j = 0; j < s.num_joints(); ++j)

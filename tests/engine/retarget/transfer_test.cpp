@@ -176,6 +176,30 @@ TEST(Transfer, AReferenceJointTheTargetLacksStillTurnsTheTargetBone) {
   }
 }
 
+// The reference moves on a joint above its pelvis (3ds Max Biped: "Bip01" above "Bip01
+// Pelvis"; here "Mover" above Hips), and the target's root is a static joint the mapping
+// leaves out (Unreal's "root"): the target's Hips, its topmost mapped joint, must carry the
+// body's place (it stayed at its rest offset: the body ran on the spot).
+TEST(Transfer, TheTopmostMappedJointCarriesTheBodyBelowAnUnmappedRoot) {
+  SkeletonDesc desc = test::humanoid_desc();
+  desc.name = "humanoid_with_mover";
+  desc.joints[0].parent = "Mover";
+  desc.joints.insert(desc.joints.begin(), JointDesc{"Mover", "", desc.joints[0].offset, std::nullopt});
+  desc.joints[1].offset = Vec3::Zero();
+  const Skeleton ref = test::build_or_die(desc);
+  const Skeleton target = make_humanoid(/*static_root=*/true);
+  const Motion clip = make_humanoid_motion(ref, 8, 25);
+  const test::RetargetRun run = run_retarget(ref, clip, target);
+  ASSERT_DOUBLE_EQ(run.plan.leg_ratio, 1.0);
+  EXPECT_EQ(run.plan.target_translated[static_cast<size_t>(*target.find("Hips"))], 1);
+  for (long long f = 0; f < clip.num_frames(); ++f)
+    for (JointIndex k = 1; k < target.num_joints(); ++k)
+      ASSERT_LE((run.poses.position(f, k) - run.reference_poses.position(f, *ref.find(target.joint_name(k)))).norm(),
+                1e-9)
+          << "frame " << f << " joint " << target.joint_name(k);
+  EXPECT_NEAR(run.metrics.root_height_ratio, 1.0, 1e-9);
+}
+
 TEST(Transfer, CopyRootKeepsTranslationExactly) {
   const Skeleton ref = make_humanoid();
   ScaleSpec spec;

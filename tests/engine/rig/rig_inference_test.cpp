@@ -72,13 +72,13 @@ TEST(InferRig, ABodyKeyNamingNoJointRulesThePresetOut) {
   // Everything but the head matches: a preset that does not describe the body is no fit,
   // however many other names it shares.
   const Skeleton s = studio_humanoid("st:", "Head", "skull");
-  EXPECT_FALSE(infer_rig(s, std::vector<Rig>{studio_rig("studio", humanoid_keys())}).has_value());
+  EXPECT_FALSE(infer_preset(s, std::vector<Rig>{studio_rig("studio", humanoid_keys())}).has_value());
 }
 
 TEST(InferRig, APresetListingFewBodyKeysIsNoFit) {
   // Hips, Head and one leg: 5 body keys, under the 8 a fit needs.
   const Rig few = studio_rig("few", {"Hips", "Spine", "Chest", "Head", "LeftUpperLeg", "LeftLowerLeg", "LeftFoot"});
-  EXPECT_FALSE(infer_rig(studio_humanoid("st:"), std::vector<Rig>{few}).has_value());
+  EXPECT_FALSE(infer_preset(studio_humanoid("st:"), std::vector<Rig>{few}).has_value());
 }
 
 TEST(InferRig, ThePresetNamingMoreJointsWinsInEitherOrder) {
@@ -109,7 +109,7 @@ TEST(InferRig, AnotherNamespacePrefixStillFits) {
 }
 
 TEST(InferRig, NoKnownRigsInferNothing) {
-  EXPECT_FALSE(infer_rig(studio_humanoid("st:"), std::span<const Rig>()).has_value());
+  EXPECT_FALSE(infer_preset(studio_humanoid("st:"), std::span<const Rig>()).has_value());
 }
 
 }  // namespace

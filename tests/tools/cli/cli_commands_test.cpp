@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <filesystem>
 #include <functional>
 #include <fstream>
@@ -258,7 +260,7 @@ TEST(CliRetarget, CanonicalNamesPairWithAnInferredPresetsKeys) {
   const CliResult g = run_cli(given), i = run_cli(inferred);
   ASSERT_EQ(g.exit_code, 0) << describe(given, g);
   ASSERT_EQ(i.exit_code, 0) << describe(inferred, i);
-  EXPECT_NE(i.err.find("(reference: joint names; target: inferred mixamo ("), std::string::npos) << i.err;
+  EXPECT_NE(i.err.find("; target: inferred mixamo ("), std::string::npos) << i.err;
   Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "given.h5");
   Result<io::ArchiveReader> b = io::ArchiveReader::open(dir / "inferred.h5");
   ASSERT_TRUE(a.ok() && b.ok());
@@ -278,14 +280,17 @@ Skeleton renamed_humanoid(const std::function<std::string(const std::string&)>& 
   return build_or_die(d);
 }
 
-// Names of no known rig beyond the spine (limbs "UpperArm_L" style): the run completes, as the
-// spine and head do pair, but warns that most of the target follows nothing.
+// Limb names that say nothing (no side, no part: "j7"): the run completes, as the spine and
+// head do pair, but warns that most of the target follows nothing.
 TEST(CliRetarget, AMappingThatLeavesTheLimbsUnmappedIsAWarning) {
   TempDir dir;
-  const Skeleton body = renamed_humanoid([](const std::string& name) {
+  const auto opaque = [](const std::string& name) {
+    return "j" + std::to_string(std::hash<std::string>{}(name) % 100000);
+  };
+  const Skeleton body = renamed_humanoid([&](const std::string& name) {
     for (const char* keep : {"Hips", "Spine", "Chest", "Neck", "Head"})
       if (name == keep) return name;
-    return "st_" + name;
+    return opaque(name);
   });
   const std::string source = dir / "studio.bvh";
   ASSERT_TRUE(io::write_bvh(source, body, make_humanoid_motion(body, 3, 10), {}).ok());
@@ -296,10 +301,10 @@ TEST(CliRetarget, AMappingThatLeavesTheLimbsUnmappedIsAWarning) {
   EXPECT_NE(r.err.find("warning: most of the target follows no reference joint (5 of 65 mapped"), std::string::npos)
       << r.err;
   // Only the legs unnamed (an upper-body capture's rig, say): the arms pair, the legs warn.
-  const Skeleton legless = renamed_humanoid([](const std::string& name) {
+  const Skeleton legless = renamed_humanoid([&](const std::string& name) {
     const bool leg = name.find("Leg") != std::string::npos || name.find("Foot") != std::string::npos ||
                      name.find("Toes") != std::string::npos;
-    return leg ? "st_" + name : name;
+    return leg ? opaque(name) : name;
   });
   const std::string upper = dir / "upper.bvh";
   ASSERT_TRUE(io::write_bvh(upper, legless, make_humanoid_motion(legless, 3, 10), {}).ok());
@@ -314,6 +319,45 @@ TEST(CliRetarget, AMappingThatLeavesTheLimbsUnmappedIsAWarning) {
   const CliResult g = run_cli(good);
   ASSERT_EQ(g.exit_code, 0) << describe(good, g);
   EXPECT_EQ(g.err.find("warning:"), std::string::npos) << g.err;
+}
+
+// Names of no shipped preset (3ds Max Biped's) are named from the hierarchy: the clip pairs
+// with the Mixamo layout as the canonical humanoid does, bit for bit, and the note says so.
+TEST(CliRetarget, AnUnknownRigsJointsAreNamedFromTheHierarchy) {
+  TempDir dir;
+  const Skeleton canonical = make_humanoid();
+  const Skeleton biped = renamed_humanoid([](const std::string& name) {
+    static const std::map<std::string, std::string> parts = {
+        {"Hips", "Pelvis"},   {"Spine", "Spine"},   {"Chest", "Spine1"},     {"Neck", "Neck"},
+        {"Head", "Head"},     {"Shoulder", "Clavicle"}, {"UpperArm", "UpperArm"}, {"LowerArm", "Forearm"},
+        {"Hand", "Hand"},     {"UpperLeg", "Thigh"}, {"LowerLeg", "Calf"},   {"Foot", "Foot"},
+        {"Toes", "Toe0"}};
+    for (const char* side : {"Left", "Right"})
+      if (name.rfind(side, 0) == 0)
+        return std::string("Bip01 ") + side[0] + " " + parts.at(name.substr(std::string(side).size()));
+    return "Bip01 " + parts.at(name);
+  });
+  const Motion motion = make_humanoid_motion(canonical, 5, 30);
+  const std::string mixamo = data_path("skeletons/mixamo_layout.toml");
+  for (const auto& [name, body] : {std::pair<std::string, const Skeleton*>{"canonical", &canonical}, {"biped", &biped}}) {
+    ASSERT_TRUE(io::write_bvh(dir / (name + ".bvh"), *body, motion, {}).ok());
+    const std::vector<std::string> args = {"retarget", dir / (name + ".bvh"), "-o", dir / (name + ".h5"),
+                                           "--target-skeleton", mixamo};
+    const CliResult r = run_cli(args);
+    ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+    EXPECT_EQ(r.err.find("warning:"), std::string::npos) << r.err;
+    if (name == "biped") {
+      EXPECT_NE(r.err.find("reference: inferred humanoid (21 joints named from the hierarchy"), std::string::npos)
+          << r.err;
+    }
+  }
+  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "canonical.h5");
+  Result<io::ArchiveReader> b = io::ArchiveReader::open(dir / "biped.h5");
+  ASSERT_TRUE(a.ok() && b.ok());
+  Result<io::ClipRecord> ca = a->read_clip("canonical");
+  Result<io::ClipRecord> cb = b->read_clip("biped");
+  ASSERT_TRUE(ca.ok() && cb.ok()) << ca.status().to_string() << cb.status().to_string();
+  EXPECT_EQ(clip_difference(*ca, *cb), "");
 }
 
 // Scale groups need canonical names: a file of a known rig has them without a rig file.

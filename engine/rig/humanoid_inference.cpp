@@ -51,6 +51,9 @@ std::vector<SideMarker> side_markers(std::string_view n) {
     for (size_t at = lowered.find(word); at != std::string::npos; at = lowered.find(word, at + 1))
       out.push_back({side, at, at + word.size()});
   }
+  // A capital L/R closing a word in camel case: "ThighL", "HandR".
+  if (n.size() >= 3 && (n.back() == 'L' || n.back() == 'R') && is_lower(n[n.size() - 2]))
+    out.push_back({n.back() == 'L' ? BodySide::kLeft : BodySide::kRight, n.size() - 1, n.size()});
   for (size_t i = 0; i < n.size(); ++i) {
     const char c = to_lower(n[i]);
     if ((c != 'l' && c != 'r') || (i > 0 && !is_separator(n[i - 1]))) continue;

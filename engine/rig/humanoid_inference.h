@@ -11,7 +11,8 @@
 // longest chain (longest_child), so twist bones beside it are passed by.
 //
 // Sides: "Left"/"Right" anywhere (any case), a token "L"/"R" between separators (_ . - space),
-// a leading l/r before a capital that starts a word ("lShin", "RHipJoint"), or a leading l/r
+// a leading l/r before a capital that starts a word ("lShin", "RHipJoint"), a closing capital
+// L/R after a lower-case letter ("ThighL"), or a leading l/r
 // run into a body part in lower case (ASF's "lfemur", "rhumerus"). A branch takes the side
 // of its first joint that has one.
 //

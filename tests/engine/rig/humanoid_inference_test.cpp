@@ -1,5 +1,5 @@
 // Naming a humanoid from its hierarchy and keywords when no preset fits: the canonical
-// humanoid renamed the way five exporters name their joints must come back with every
+// humanoid renamed the way six exporters name their joints must come back with every
 // joint under its canonical key; names that mark no side, or a body without arms, give
 // nothing.
 
@@ -59,6 +59,11 @@ std::map<std::string, Rename> namings() {
                           {"Hand", "Hand"}, {"UpperLeg", "UpperLeg"}, {"LowerLeg", "LowerLeg"}, {"Foot", "Foot"},
                           {"Toes", "Toes"}},
                          [](const std::string& p) { return p + "_L"; }, [](const std::string& p) { return p + "_R"; });
+  out["camel_suffix"] = naming({{"Hips", "Pelvis"}, {"Spine", "Waist"}, {"Chest", "Chest"}, {"Neck", "Neck"},
+                                {"Head", "Head"}, {"Shoulder", "Clavicle"}, {"UpperArm", "UpperArm"},
+                                {"LowerArm", "ForeArm"}, {"Hand", "Hand"}, {"UpperLeg", "Thigh"}, {"LowerLeg", "Shin"},
+                                {"Foot", "Foot"}, {"Toes", "Toe"}},
+                               [](const std::string& p) { return p + "L"; }, [](const std::string& p) { return p + "R"; });
   return out;
 }
 
@@ -71,7 +76,7 @@ Skeleton renamed(const Rename& rename) {
   return test::build_or_die(d);
 }
 
-TEST(HumanoidInference, FiveExportersNamingsComeBackCanonical) {
+TEST(HumanoidInference, SixNamingStylesComeBackCanonical) {
   const Skeleton canonical = test::make_humanoid();
   for (const auto& [style, rename] : namings()) {
     SCOPED_TRACE(style);
@@ -104,7 +109,8 @@ TEST(HumanoidInference, SidesAndParts) {
                         Case{"ROOT", BodySide::kNone, "root"}, Case{"Left_Hand_R", BodySide::kNone, "hand"},
                         Case{"Ribcage", BodySide::kNone, "ribcage"}, Case{"lfemur", BodySide::kLeft, "femur"},
                         Case{"rhipjoint", BodySide::kRight, "hipjoint"}, Case{"radius", BodySide::kNone, "radius"},
-                        Case{"lowerneck", BodySide::kNone, "lowerneck"}}) {
+                        Case{"lowerneck", BodySide::kNone, "lowerneck"}, Case{"ThighL", BodySide::kLeft, "thigh"},
+                        Case{"ForeArmR", BodySide::kRight, "forearm"}, Case{"HEAD", BodySide::kNone, "head"}}) {
     EXPECT_EQ(side_of_name(c.name), c.side) << c.name;
     EXPECT_EQ(part_of_name(c.name), c.part) << c.name;
   }

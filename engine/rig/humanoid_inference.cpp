@@ -124,9 +124,12 @@ class HumanoidNamer {
     return c;
   }
 
-  // The side of a branch: that of the first joint down its longest chain that marks one.
+  // The side of a branch: that of the first joint down its longest chain that marks one,
+  // among its first 16 (a limb names its side at once; a long unnamed chain is no limb, and
+  // walking it whole from every joint of a long spine would cost joints^2).
   BodySide branch_side(JointIndex start) const {
-    for (JointIndex j = start; j != kNoParent; j = longest_child(s_, chains_, j))
+    int steps = 0;
+    for (JointIndex j = start; j != kNoParent && steps < 16; j = longest_child(s_, chains_, j), ++steps)
       if (const BodySide side = side_of_name(s_.joint_name(j)); side != BodySide::kNone) return side;
     return BodySide::kNone;
   }
@@ -193,9 +196,10 @@ class HumanoidNamer {
     for (JointIndex j = spine_root; j != kNoParent;) {
       spine.push_back(j);
       JointIndex left = kNoParent, right = kNoParent, next = kNoParent;
+      const bool branches = s_.children(j).size() >= 2;  // arms need a joint with two children
       for (const JointIndex c : s_.children(j)) {
         // A side branch of three joints or more: an arm, not a helper beside the chest.
-        const BodySide side = size(c) >= 3 ? branch_side(c) : BodySide::kNone;
+        const BodySide side = branches && size(c) >= 3 ? branch_side(c) : BodySide::kNone;
         JointIndex& slot = side == BodySide::kLeft ? left : right;
         if (side != BodySide::kNone && (slot == kNoParent || size(c) > size(slot))) slot = c;
         if (next == kNoParent || size(c) > size(next)) next = c;

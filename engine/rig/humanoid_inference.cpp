@@ -219,19 +219,16 @@ class HumanoidNamer {
     const Chain head_chain = chain_from(head_branch);
     if (head_chain.size() == 0) return false;
 
-    const bool neck_carries_arms = part_of_name(s_.joint_name(arms_joint)).find("neck") != std::string::npos;
-    if (neck_carries_arms) spine.pop_back();
+    // The arms' joint tops the spine keys even when named a neck (Biped hangs the clavicles
+    // on "Bip01 Neck"): as a Neck it crossed the mapping with any rig whose clavicles hang
+    // on the chest (their Neck is not above their clavicles).
     const int k = static_cast<int>(spine.size()) - 1;
     if (k >= 0) add("Spine", spine[0]);
     if (k >= 1) add("Chest", spine[1]);
     if (k >= 2) add("UpperChest", spine[static_cast<size_t>(k)]);
     int head = head_chain.find(0, head_chain.size(), [](const std::string& p) { return contains_any(p, {"head"}); });
     if (head < 0) head = head_chain.size() - 1;
-    if (neck_carries_arms) {
-      add("Neck", arms_joint);
-    } else if (head >= 1) {
-      add("Neck", head_chain.joints[0]);
-    }
+    if (head >= 1) add("Neck", head_chain.joints[0]);
     add("Head", head_chain, head);
     return name_sides(arms, [this](const Chain& c, const std::string& side) { return name_arm(c, side); });
   }

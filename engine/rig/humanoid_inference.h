@@ -26,10 +26,10 @@
 //         UpperArm  upperarm | uparm | humerus | shldr, or the name "arm", else the joint above
 //         LowerArm; Shoulder (clavicle): the joint above UpperArm, when it is not the chest.
 //   trunk: Hips = the pelvis; the spine joints s0..sk below the arms' joint: Spine = s0,
-//         Chest = s1 (when k >= 1), UpperChest = sk (when k >= 2); a joint named *neck*
-//         that carries the arms (Biped hangs the clavicles on the neck) is the Neck and the
-//         spine ends below it; Neck = the head chain's first joint when the chain has two or
-//         more, Head = its joint named *head*, else its last.
+//         Chest = s1 (when k >= 1), UpperChest = sk (when k >= 2), whatever sk's name (Biped
+//         hangs the clavicles on "Bip01 Neck": a Neck above the clavicles would cross the
+//         mapping with rigs whose clavicles hang on the chest); Neck = the head chain's first
+//         joint when the chain has two or more, Head = its joint named *head*, else its last.
 // nullopt unless every body key of rig_inference.h (Hips, Head, both legs to the feet, both
 // arms to the hands) is found, each side on its own branch.
 

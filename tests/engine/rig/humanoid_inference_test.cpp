@@ -11,6 +11,7 @@
 #include <map>
 #include <string>
 
+#include "engine/rig/mapping.h"
 #include "engine/rig/rig_inference.h"
 #include "tests/engine/retarget/humanoid_fixture.h"
 
@@ -159,6 +160,27 @@ TEST(HumanoidInference, ExtraJointsAndTipsTakeNoKey) {
   EXPECT_EQ(got.at("LeftToes"), "LeftToes");
   EXPECT_EQ(got.at("LeftHand"), "LeftHand");
   EXPECT_EQ(got.size(), 21u);
+}
+
+// Biped hangs the clavicles on its neck joint: that joint tops the spine keys, so the
+// mapping with a body whose clavicles hang on the chest does not cross.
+TEST(HumanoidInference, ClaviclesOnTheNeckMakeItTheUpperChest) {
+  SkeletonDesc d = test::humanoid_desc();
+  for (JointDesc& j : d.joints)
+    if (j.name == "LeftShoulder" || j.name == "RightShoulder") j.parent = "Neck";
+  const Skeleton body = test::build_or_die(d);
+  const std::optional<Rig> rig = infer_humanoid_rig(body);
+  ASSERT_TRUE(rig.has_value());
+  const std::map<std::string, std::string> got(rig->map.begin(), rig->map.end());
+  EXPECT_EQ(got.at("Spine"), "Spine");
+  EXPECT_EQ(got.at("Chest"), "Chest");
+  EXPECT_EQ(got.at("UpperChest"), "Neck");
+  EXPECT_EQ(got.count("Neck"), 0u);
+  EXPECT_EQ(got.at("Head"), "Head");
+  const Skeleton canonical = test::make_humanoid();
+  const Result<JointMapping> mapping = map_joints(canonical, nullptr, body, &*rig);
+  ASSERT_TRUE(mapping.ok()) << mapping.status().to_string();
+  EXPECT_EQ(mapping->num_mapped(), 20);
 }
 
 TEST(HumanoidInference, InferRigFallsBackToItWhenNoPresetFits) {

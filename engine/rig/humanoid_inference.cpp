@@ -70,6 +70,12 @@ bool contains_any(const std::string& part, std::initializer_list<std::string_vie
   return std::any_of(words.begin(), words.end(), [&](std::string_view w) { return part.find(w) != std::string::npos; });
 }
 
+bool ends_with(const std::string& part, std::string_view tail) {
+  return part.size() >= tail.size() && part.compare(part.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+bool is_upper_leg(const std::string& part) { return contains_any(part, {"upleg", "upperleg", "thigh", "femur"}); }
+
 using PartTest = std::function<bool(const std::string&)>;
 
 // A limb or the head: joints from a branch's first joint down its longest chain, without
@@ -151,9 +157,9 @@ class HumanoidNamer {
     int lower = c.find(0, n, [](const std::string& p) {
       return contains_any(p, {"lowerleg", "loleg", "knee", "shin", "calf", "tibia"});
     });
-    if (lower < 0) lower = c.find(0, n, [](const std::string& p) { return p == "leg"; });
+    if (lower < 0) lower = c.find(0, n, [](const std::string& p) { return ends_with(p, "leg") && !is_upper_leg(p); });
     if (lower < 1) return false;
-    int upper = c.find(0, lower, [](const std::string& p) { return contains_any(p, {"upleg", "upperleg", "thigh", "femur"}); });
+    int upper = c.find(0, lower, is_upper_leg);
     if (upper < 0) upper = c.find(0, lower, [](const std::string& p) { return contains_any(p, {"hip"}); });
     if (upper < 0) upper = lower - 1;
     const int foot = c.find(lower + 1, n, [](const std::string& p) { return contains_any(p, {"foot", "ankle"}); });
@@ -176,7 +182,8 @@ class HumanoidNamer {
     });
     if (lower < 0) lower = hand - 1;
     int upper = c.find(0, lower, [](const std::string& p) {
-      return p == "arm" || contains_any(p, {"upperarm", "uparm", "humerus", "shldr"});
+      return contains_any(p, {"upperarm", "uparm", "humerus", "shldr"}) ||
+             (ends_with(p, "arm") && !contains_any(p, {"forearm", "lowerarm", "loarm"}));
     });
     if (upper < 0) upper = lower - 1;
     if (upper < 0) return false;

@@ -16,14 +16,15 @@
 // run into a body part in lower case (ASF's "lfemur", "rhumerus"). A branch takes the side
 // of its first joint that has one.
 //
-// Keywords, matched in the name lower-cased with the side marker and any namespace
-// ("mixamorig:") removed, in chain order (each part after the one above it); leaf joints
+// Keywords, matched in the name lower-cased with the side marker, separators and any
+// namespace ("mixamorig:") removed ("Character1_LeftLeg" -> "character1leg"), in chain order (each part after the one above it); leaf joints
 // named *end*, *nub*, *site* are tips, never parts:
 //   legs: UpperLeg  upleg | upperleg | thigh | femur, else hip, else the joint above LowerLeg;
-//         LowerLeg  lowerleg | loleg | knee | shin | calf | tibia, or the name "leg";
+//         LowerLeg  lowerleg | loleg | knee | shin | calf | tibia, else a name ending in "leg";
 //         Foot      foot | ankle;   Toes  toe | ball, else the joint below Foot.
 //   arms: Hand      hand | wrist;   LowerArm  forearm | lowerarm | loarm | elbow;
-//         UpperArm  upperarm | uparm | humerus | shldr, or the name "arm", else the joint above
+//         UpperArm  upperarm | uparm | humerus | shldr, or a name ending in "arm" (not a
+//                   forearm: "Character1_LeftArm"), else the joint above
 //         LowerArm; Shoulder (clavicle): the joint above UpperArm, when it is not the chest.
 //   trunk: Hips = the pelvis; the spine joints s0..sk below the arms' joint: Spine = s0,
 //         Chest = s1 (when k >= 1), UpperChest = sk (when k >= 2), whatever sk's name (Biped

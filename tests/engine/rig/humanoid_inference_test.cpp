@@ -1,5 +1,5 @@
 // Naming a humanoid from its hierarchy and keywords when no preset fits: the canonical
-// humanoid renamed the way six exporters name their joints must come back with every
+// humanoid renamed the way seven exporters name their joints must come back with every
 // joint under its canonical key; names that mark no side, or a body without arms, give
 // nothing.
 
@@ -65,6 +65,13 @@ std::map<std::string, Rename> namings() {
                                 {"LowerArm", "ForeArm"}, {"Hand", "Hand"}, {"UpperLeg", "Thigh"}, {"LowerLeg", "Shin"},
                                 {"Foot", "Foot"}, {"Toes", "Toe"}},
                                [](const std::string& p) { return p + "L"; }, [](const std::string& p) { return p + "R"; });
+  // MotionBuilder's HumanIK names under a character prefix that is no namespace.
+  out["humanik"] = naming({{"Hips", "Character1_Hips"}, {"Spine", "Character1_Spine"}, {"Chest", "Character1_Spine1"},
+                           {"Neck", "Character1_Neck"}, {"Head", "Character1_Head"}, {"Shoulder", "Shoulder"},
+                           {"UpperArm", "Arm"}, {"LowerArm", "ForeArm"}, {"Hand", "Hand"}, {"UpperLeg", "UpLeg"},
+                           {"LowerLeg", "Leg"}, {"Foot", "Foot"}, {"Toes", "ToeBase"}},
+                          [](const std::string& p) { return "Character1_Left" + p; },
+                          [](const std::string& p) { return "Character1_Right" + p; });
   return out;
 }
 
@@ -77,7 +84,7 @@ Skeleton renamed(const Rename& rename) {
   return test::build_or_die(d);
 }
 
-TEST(HumanoidInference, SixNamingStylesComeBackCanonical) {
+TEST(HumanoidInference, SevenNamingStylesComeBackCanonical) {
   const Skeleton canonical = test::make_humanoid();
   for (const auto& [style, rename] : namings()) {
     SCOPED_TRACE(style);

@@ -32,10 +32,11 @@ struct SideMarker {
 
 // Body parts that a one-letter side may run into in lower case ("lfemur", "rhipjoint"),
 // the ASF naming; a plain word starting with l or r ("lowerback", "radius") is not sided.
-constexpr std::string_view kSidedParts[] = {"hip",   "femur", "thigh",    "upleg", "knee",  "tibia",  "shin",
-                                            "calf",  "foot",  "ankle",    "toe",   "ball",  "clav",   "collar",
-                                            "shoulder", "humerus", "arm", "forearm", "elbow", "radius", "wrist",
-                                            "hand",  "finger", "thumb",   "index", "middle", "ring",  "pinky"};
+constexpr std::string_view kSidedParts[] = {
+    "hip",      "femur",   "thigh", "upleg",   "knee",   "tibia",  "shin",
+    "calf",     "foot",    "ankle", "toe",     "ball",   "clav",   "collar",
+    "shoulder", "humerus", "arm",   "forearm", "elbow",  "radius", "wrist",
+    "hand",     "finger",  "thumb", "index",   "middle", "ring",   "pinky"};
 
 bool starts_with_sided_part(std::string_view lowered_rest) {
   return std::any_of(std::begin(kSidedParts), std::end(kSidedParts),
@@ -46,8 +47,9 @@ std::vector<SideMarker> side_markers(std::string_view n) {
   std::vector<SideMarker> out;
   std::string lowered(n);
   std::transform(lowered.begin(), lowered.end(), lowered.begin(), to_lower);
-  for (const auto& [word, side] : {std::pair<std::string_view, BodySide>{"left", BodySide::kLeft},
-                                   std::pair<std::string_view, BodySide>{"right", BodySide::kRight}}) {
+  for (const auto& [word, side] :
+       {std::pair<std::string_view, BodySide>{"left", BodySide::kLeft},
+        std::pair<std::string_view, BodySide>{"right", BodySide::kRight}}) {
     for (size_t at = lowered.find(word); at != std::string::npos; at = lowered.find(word, at + 1))
       out.push_back({side, at, at + word.size()});
   }
@@ -58,23 +60,29 @@ std::vector<SideMarker> side_markers(std::string_view n) {
     const char c = to_lower(n[i]);
     if ((c != 'l' && c != 'r') || (i > 0 && !is_separator(n[i - 1]))) continue;
     const BodySide side = c == 'l' ? BodySide::kLeft : BodySide::kRight;
-    const bool token = i + 1 == n.size() || is_separator(n[i + 1]);           // "L_Knee", "thigh_l"
-    const bool prefix = i + 2 < n.size() && is_upper(n[i + 1]) && is_lower(n[i + 2]);  // "lShin", "RHipJoint"
-    const bool run_in = starts_with_sided_part(std::string_view(lowered).substr(i + 1));   // "lfemur"
+    const bool token = i + 1 == n.size() || is_separator(n[i + 1]);  // "L_Knee", "thigh_l"
+    const bool prefix =
+        i + 2 < n.size() && is_upper(n[i + 1]) && is_lower(n[i + 2]);  // "lShin", "RHipJoint"
+    const bool run_in =
+        starts_with_sided_part(std::string_view(lowered).substr(i + 1));  // "lfemur"
     if (token || prefix || run_in) out.push_back({side, i, i + 1});
   }
   return out;
 }
 
 bool contains_any(const std::string& part, std::initializer_list<std::string_view> words) {
-  return std::any_of(words.begin(), words.end(), [&](std::string_view w) { return part.find(w) != std::string::npos; });
+  return std::any_of(words.begin(), words.end(),
+                     [&](std::string_view w) { return part.find(w) != std::string::npos; });
 }
 
 bool ends_with(const std::string& part, std::string_view tail) {
-  return part.size() >= tail.size() && part.compare(part.size() - tail.size(), tail.size(), tail) == 0;
+  return part.size() >= tail.size() &&
+         part.compare(part.size() - tail.size(), tail.size(), tail) == 0;
 }
 
-bool is_upper_leg(const std::string& part) { return contains_any(part, {"upleg", "upperleg", "thigh", "femur"}); }
+bool is_upper_leg(const std::string& part) {
+  return contains_any(part, {"upleg", "upperleg", "thigh", "femur"});
+}
 
 using PartTest = std::function<bool(const std::string&)>;
 
@@ -95,8 +103,10 @@ struct Chain {
 
 class HumanoidNamer {
  public:
-  explicit HumanoidNamer(const Skeleton& s) : s_(s), chains_(longest_chains(s)), sizes_(static_cast<size_t>(s.num_joints()), 1) {
-    for (JointIndex j = s.num_joints() - 1; j > 0; --j) sizes_[static_cast<size_t>(s.parent(j))] += sizes_[static_cast<size_t>(j)];
+  explicit HumanoidNamer(const Skeleton& s)
+      : s_(s), chains_(longest_chains(s)), sizes_(static_cast<size_t>(s.num_joints()), 1) {
+    for (JointIndex j = s.num_joints() - 1; j > 0; --j)
+      sizes_[static_cast<size_t>(s.parent(j))] += sizes_[static_cast<size_t>(j)];
   }
 
   std::optional<Rig> name() {
@@ -104,11 +114,14 @@ class HumanoidNamer {
     const std::optional<std::array<JointIndex, 2>> legs = leg_branches(s_);
     if (!legs) return std::nullopt;
     add("Hips", pelvis);
-    if (!name_sides(*legs, [this](const Chain& c, const std::string& side) { return name_leg(c, side); }))
+    if (!name_sides(*legs,
+                    [this](const Chain& c, const std::string& side) { return name_leg(c, side); }))
       return std::nullopt;
     JointIndex spine_root = kNoParent;
     for (const JointIndex c : s_.children(pelvis))
-      if (c != (*legs)[0] && c != (*legs)[1] && (spine_root == kNoParent || size(c) > size(spine_root))) spine_root = c;
+      if (c != (*legs)[0] && c != (*legs)[1] &&
+          (spine_root == kNoParent || size(c) > size(spine_root)))
+        spine_root = c;
     if (spine_root == kNoParent || !name_trunk(spine_root)) return std::nullopt;
     return std::move(rig_);
   }
@@ -116,15 +129,19 @@ class HumanoidNamer {
  private:
   int size(JointIndex j) const { return sizes_[static_cast<size_t>(j)]; }
   void add(const char* key, JointIndex j) { rig_.map.emplace_back(key, s_.joint_name(j)); }
-  void add(const std::string& key, const Chain& c, int i) { rig_.map.emplace_back(key, s_.joint_name(c.joints[static_cast<size_t>(i)])); }
+  void add(const std::string& key, const Chain& c, int i) {
+    rig_.map.emplace_back(key, s_.joint_name(c.joints[static_cast<size_t>(i)]));
+  }
 
   bool is_tip(JointIndex j) const {
-    return s_.children(j).empty() && contains_any(part_of_name(s_.joint_name(j)), {"end", "nub", "site"});
+    return s_.children(j).empty() &&
+           contains_any(part_of_name(s_.joint_name(j)), {"end", "nub", "site"});
   }
 
   Chain chain_from(JointIndex start) const {
     Chain c;
-    for (JointIndex j = start; j != kNoParent; j = longest_child(s_, chains_, j)) c.joints.push_back(j);
+    for (JointIndex j = start; j != kNoParent; j = longest_child(s_, chains_, j))
+      c.joints.push_back(j);
     while (!c.joints.empty() && is_tip(c.joints.back())) c.joints.pop_back();
     for (const JointIndex j : c.joints) c.parts.push_back(part_of_name(s_.joint_name(j)));
     return c;
@@ -135,8 +152,10 @@ class HumanoidNamer {
   // walking it whole from every joint of a long spine would cost joints^2).
   BodySide branch_side(JointIndex start) const {
     int steps = 0;
-    for (JointIndex j = start; j != kNoParent && steps < 16; j = longest_child(s_, chains_, j), ++steps)
-      if (const BodySide side = side_of_name(s_.joint_name(j)); side != BodySide::kNone) return side;
+    for (JointIndex j = start; j != kNoParent && steps < 16;
+         j = longest_child(s_, chains_, j), ++steps)
+      if (const BodySide side = side_of_name(s_.joint_name(j)); side != BodySide::kNone)
+        return side;
     return BodySide::kNone;
   }
 
@@ -157,14 +176,21 @@ class HumanoidNamer {
     int lower = c.find(0, n, [](const std::string& p) {
       return contains_any(p, {"lowerleg", "loleg", "knee", "shin", "calf", "tibia"});
     });
-    if (lower < 0) lower = c.find(0, n, [](const std::string& p) { return ends_with(p, "leg") && !is_upper_leg(p); });
+    if (lower < 0)
+      lower = c.find(0, n,
+                     [](const std::string& p) { return ends_with(p, "leg") && !is_upper_leg(p); });
     if (lower < 1) return false;
     int upper = c.find(0, lower, is_upper_leg);
-    if (upper < 0) upper = c.find(0, lower, [](const std::string& p) { return contains_any(p, {"hip"}); });
+    if (upper < 0)
+      upper = c.find(0, lower, [](const std::string& p) { return contains_any(p, {"hip"}); });
     if (upper < 0) upper = lower - 1;
-    const int foot = c.find(lower + 1, n, [](const std::string& p) { return contains_any(p, {"foot", "ankle"}); });
+    const int foot = c.find(lower + 1, n, [](const std::string& p) {
+      return contains_any(p, {"foot", "ankle"});
+    });
     if (foot < 0) return false;
-    int toes = c.find(foot + 1, n, [](const std::string& p) { return contains_any(p, {"toe", "ball"}); });
+    int toes = c.find(foot + 1, n, [](const std::string& p) {
+      return contains_any(p, {"toe", "ball"});
+    });
     if (toes < 0 && foot + 1 < n) toes = foot + 1;
     add(side + "UpperLeg", c, upper);
     add(side + "LowerLeg", c, lower);
@@ -175,7 +201,9 @@ class HumanoidNamer {
 
   bool name_arm(const Chain& c, const std::string& side) {
     const int n = c.size();
-    const int hand = c.find(0, n, [](const std::string& p) { return contains_any(p, {"hand", "wrist"}); });
+    const int hand = c.find(0, n, [](const std::string& p) {
+      return contains_any(p, {"hand", "wrist"});
+    });
     if (hand < 2) return false;
     int lower = c.find(0, hand, [](const std::string& p) {
       return contains_any(p, {"forearm", "lowerarm", "loarm", "elbow", "radius", "ulna"});
@@ -187,7 +215,9 @@ class HumanoidNamer {
     });
     if (upper < 0) upper = lower - 1;
     if (upper < 0) return false;
-    int shoulder = c.find(0, upper, [](const std::string& p) { return contains_any(p, {"clavicle", "collar", "clav", "shoulder"}); });
+    int shoulder = c.find(0, upper, [](const std::string& p) {
+      return contains_any(p, {"clavicle", "collar", "clav", "shoulder"});
+    });
     if (shoulder < 0) shoulder = upper - 1;
     if (shoulder >= 0) add(side + "Shoulder", c, shoulder);
     add(side + "UpperArm", c, upper);
@@ -221,7 +251,8 @@ class HumanoidNamer {
     const JointIndex arms_joint = spine.back();
     JointIndex head_branch = kNoParent;
     for (const JointIndex c : s_.children(arms_joint))
-      if (c != arms[0] && c != arms[1] && (head_branch == kNoParent || size(c) > size(head_branch))) head_branch = c;
+      if (c != arms[0] && c != arms[1] && (head_branch == kNoParent || size(c) > size(head_branch)))
+        head_branch = c;
     if (head_branch == kNoParent) return false;
     const Chain head_chain = chain_from(head_branch);
     if (head_chain.size() == 0) return false;
@@ -233,11 +264,13 @@ class HumanoidNamer {
     if (k >= 0) add("Spine", spine[0]);
     if (k >= 1) add("Chest", spine[1]);
     if (k >= 2) add("UpperChest", spine[static_cast<size_t>(k)]);
-    int head = head_chain.find(0, head_chain.size(), [](const std::string& p) { return contains_any(p, {"head"}); });
+    int head = head_chain.find(0, head_chain.size(),
+                               [](const std::string& p) { return contains_any(p, {"head"}); });
     if (head < 0) head = head_chain.size() - 1;
     if (head >= 1) add("Neck", head_chain.joints[0]);
     add("Head", head_chain, head);
-    return name_sides(arms, [this](const Chain& c, const std::string& side) { return name_arm(c, side); });
+    return name_sides(
+        arms, [this](const Chain& c, const std::string& side) { return name_arm(c, side); });
   }
 
   const Skeleton& s_;

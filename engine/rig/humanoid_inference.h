@@ -17,8 +17,8 @@
 // of its first joint that has one.
 //
 // Keywords, matched in the name lower-cased with the side marker, separators and any
-// namespace ("mixamorig:") removed ("Character1_LeftLeg" -> "character1leg"), in chain order (each part after the one above it); leaf joints
-// named *end*, *nub*, *site* are tips, never parts:
+// namespace ("mixamorig:") removed ("Character1_LeftLeg" -> "character1leg"), in chain order (each
+// part after the one above it); leaf joints named *end*, *nub*, *site* are tips, never parts:
 //   legs: UpperLeg  upleg | upperleg | thigh | femur, else hip, else the joint above LowerLeg;
 //         LowerLeg  lowerleg | loleg | knee | shin | calf | tibia, else a name ending in "leg";
 //         Foot      foot | ankle;   Toes  toe | ball, else the joint below Foot.

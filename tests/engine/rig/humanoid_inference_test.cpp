@@ -22,10 +22,12 @@ using Rename = std::function<std::string(const std::string& canonical)>;
 
 // Body-part names of one exporter for the canonical humanoid's joints: `left`/`right` make
 // the sided name from the part.
-Rename naming(std::map<std::string, std::string> parts, std::function<std::string(const std::string&)> left,
+Rename naming(std::map<std::string, std::string> parts,
+              std::function<std::string(const std::string&)> left,
               std::function<std::string(const std::string&)> right) {
   return [=](const std::string& canonical) {
-    for (const auto& [side, make] : {std::pair{std::string("Left"), left}, std::pair{std::string("Right"), right}})
+    for (const auto& [side, make] :
+         {std::pair{std::string("Left"), left}, std::pair{std::string("Right"), right}})
       if (canonical.rfind(side, 0) == 0) return make(parts.at(canonical.substr(side.size())));
     return parts.at(canonical);
   };
@@ -33,45 +35,115 @@ Rename naming(std::map<std::string, std::string> parts, std::function<std::strin
 
 std::map<std::string, Rename> namings() {
   std::map<std::string, Rename> out;
-  out["biped"] = naming({{"Hips", "Bip01 Pelvis"}, {"Spine", "Bip01 Spine"}, {"Chest", "Bip01 Spine1"},
-                         {"Neck", "Bip01 Neck"}, {"Head", "Bip01 Head"}, {"Shoulder", "Clavicle"},
-                         {"UpperArm", "UpperArm"}, {"LowerArm", "Forearm"}, {"Hand", "Hand"},
-                         {"UpperLeg", "Thigh"}, {"LowerLeg", "Calf"}, {"Foot", "Foot"}, {"Toes", "Toe0"}},
-                        [](const std::string& p) { return "Bip01 L " + p; },
-                        [](const std::string& p) { return "Bip01 R " + p; });
-  out["smpl"] = naming({{"Hips", "Pelvis"}, {"Spine", "Spine1"}, {"Chest", "Spine2"}, {"Neck", "Neck"},
-                        {"Head", "Head"}, {"Shoulder", "Collar"}, {"UpperArm", "Shoulder"}, {"LowerArm", "Elbow"},
-                        {"Hand", "Wrist"}, {"UpperLeg", "Hip"}, {"LowerLeg", "Knee"}, {"Foot", "Ankle"},
-                        {"Toes", "Foot"}},
-                       [](const std::string& p) { return "L_" + p; }, [](const std::string& p) { return "R_" + p; });
+  out["biped"] = naming(
+      {{"Hips", "Bip01 Pelvis"},
+       {"Spine", "Bip01 Spine"},
+       {"Chest", "Bip01 Spine1"},
+       {"Neck", "Bip01 Neck"},
+       {"Head", "Bip01 Head"},
+       {"Shoulder", "Clavicle"},
+       {"UpperArm", "UpperArm"},
+       {"LowerArm", "Forearm"},
+       {"Hand", "Hand"},
+       {"UpperLeg", "Thigh"},
+       {"LowerLeg", "Calf"},
+       {"Foot", "Foot"},
+       {"Toes", "Toe0"}},
+      [](const std::string& p) { return "Bip01 L " + p; },
+      [](const std::string& p) { return "Bip01 R " + p; });
+  out["smpl"] = naming(
+      {{"Hips", "Pelvis"},
+       {"Spine", "Spine1"},
+       {"Chest", "Spine2"},
+       {"Neck", "Neck"},
+       {"Head", "Head"},
+       {"Shoulder", "Collar"},
+       {"UpperArm", "Shoulder"},
+       {"LowerArm", "Elbow"},
+       {"Hand", "Wrist"},
+       {"UpperLeg", "Hip"},
+       {"LowerLeg", "Knee"},
+       {"Foot", "Ankle"},
+       {"Toes", "Foot"}},
+      [](const std::string& p) { return "L_" + p; }, [](const std::string& p) { return "R_" + p; });
   // Rigify's deform bones: the neck and head are spine.004 and spine.005 (no keyword).
-  out["rigify"] = naming({{"Hips", "DEF-pelvis"}, {"Spine", "DEF-spine.001"}, {"Chest", "DEF-spine.003"},
-                          {"Neck", "DEF-spine.004"}, {"Head", "DEF-spine.005"}, {"Shoulder", "DEF-shoulder"},
-                          {"UpperArm", "DEF-upper_arm"}, {"LowerArm", "DEF-forearm"}, {"Hand", "DEF-hand"},
-                          {"UpperLeg", "DEF-thigh"}, {"LowerLeg", "DEF-shin"}, {"Foot", "DEF-foot"},
-                          {"Toes", "DEF-toe"}},
-                         [](const std::string& p) { return p + ".L"; }, [](const std::string& p) { return p + ".R"; });
-  out["daz"] = naming({{"Hips", "hip"}, {"Spine", "abdomen"}, {"Chest", "chest"}, {"Neck", "neck"}, {"Head", "head"},
-                       {"Shoulder", "Collar"}, {"UpperArm", "Shldr"}, {"LowerArm", "ForeArm"}, {"Hand", "Hand"},
-                       {"UpperLeg", "Thigh"}, {"LowerLeg", "Shin"}, {"Foot", "Foot"}, {"Toes", "Toe"}},
-                      [](const std::string& p) { return "l" + p; }, [](const std::string& p) { return "r" + p; });
-  out["suffix"] = naming({{"Hips", "Hips"}, {"Spine", "Spine"}, {"Chest", "Chest"}, {"Neck", "Neck"}, {"Head", "Head"},
-                          {"Shoulder", "Shoulder"}, {"UpperArm", "UpperArm"}, {"LowerArm", "LowerArm"},
-                          {"Hand", "Hand"}, {"UpperLeg", "UpperLeg"}, {"LowerLeg", "LowerLeg"}, {"Foot", "Foot"},
-                          {"Toes", "Toes"}},
-                         [](const std::string& p) { return p + "_L"; }, [](const std::string& p) { return p + "_R"; });
-  out["camel_suffix"] = naming({{"Hips", "Pelvis"}, {"Spine", "Waist"}, {"Chest", "Chest"}, {"Neck", "Neck"},
-                                {"Head", "Head"}, {"Shoulder", "Clavicle"}, {"UpperArm", "UpperArm"},
-                                {"LowerArm", "ForeArm"}, {"Hand", "Hand"}, {"UpperLeg", "Thigh"}, {"LowerLeg", "Shin"},
-                                {"Foot", "Foot"}, {"Toes", "Toe"}},
-                               [](const std::string& p) { return p + "L"; }, [](const std::string& p) { return p + "R"; });
+  out["rigify"] = naming(
+      {{"Hips", "DEF-pelvis"},
+       {"Spine", "DEF-spine.001"},
+       {"Chest", "DEF-spine.003"},
+       {"Neck", "DEF-spine.004"},
+       {"Head", "DEF-spine.005"},
+       {"Shoulder", "DEF-shoulder"},
+       {"UpperArm", "DEF-upper_arm"},
+       {"LowerArm", "DEF-forearm"},
+       {"Hand", "DEF-hand"},
+       {"UpperLeg", "DEF-thigh"},
+       {"LowerLeg", "DEF-shin"},
+       {"Foot", "DEF-foot"},
+       {"Toes", "DEF-toe"}},
+      [](const std::string& p) { return p + ".L"; }, [](const std::string& p) { return p + ".R"; });
+  out["daz"] = naming(
+      {{"Hips", "hip"},
+       {"Spine", "abdomen"},
+       {"Chest", "chest"},
+       {"Neck", "neck"},
+       {"Head", "head"},
+       {"Shoulder", "Collar"},
+       {"UpperArm", "Shldr"},
+       {"LowerArm", "ForeArm"},
+       {"Hand", "Hand"},
+       {"UpperLeg", "Thigh"},
+       {"LowerLeg", "Shin"},
+       {"Foot", "Foot"},
+       {"Toes", "Toe"}},
+      [](const std::string& p) { return "l" + p; }, [](const std::string& p) { return "r" + p; });
+  out["suffix"] = naming(
+      {{"Hips", "Hips"},
+       {"Spine", "Spine"},
+       {"Chest", "Chest"},
+       {"Neck", "Neck"},
+       {"Head", "Head"},
+       {"Shoulder", "Shoulder"},
+       {"UpperArm", "UpperArm"},
+       {"LowerArm", "LowerArm"},
+       {"Hand", "Hand"},
+       {"UpperLeg", "UpperLeg"},
+       {"LowerLeg", "LowerLeg"},
+       {"Foot", "Foot"},
+       {"Toes", "Toes"}},
+      [](const std::string& p) { return p + "_L"; }, [](const std::string& p) { return p + "_R"; });
+  out["camel_suffix"] = naming(
+      {{"Hips", "Pelvis"},
+       {"Spine", "Waist"},
+       {"Chest", "Chest"},
+       {"Neck", "Neck"},
+       {"Head", "Head"},
+       {"Shoulder", "Clavicle"},
+       {"UpperArm", "UpperArm"},
+       {"LowerArm", "ForeArm"},
+       {"Hand", "Hand"},
+       {"UpperLeg", "Thigh"},
+       {"LowerLeg", "Shin"},
+       {"Foot", "Foot"},
+       {"Toes", "Toe"}},
+      [](const std::string& p) { return p + "L"; }, [](const std::string& p) { return p + "R"; });
   // MotionBuilder's HumanIK names under a character prefix that is no namespace.
-  out["humanik"] = naming({{"Hips", "Character1_Hips"}, {"Spine", "Character1_Spine"}, {"Chest", "Character1_Spine1"},
-                           {"Neck", "Character1_Neck"}, {"Head", "Character1_Head"}, {"Shoulder", "Shoulder"},
-                           {"UpperArm", "Arm"}, {"LowerArm", "ForeArm"}, {"Hand", "Hand"}, {"UpperLeg", "UpLeg"},
-                           {"LowerLeg", "Leg"}, {"Foot", "Foot"}, {"Toes", "ToeBase"}},
-                          [](const std::string& p) { return "Character1_Left" + p; },
-                          [](const std::string& p) { return "Character1_Right" + p; });
+  out["humanik"] = naming(
+      {{"Hips", "Character1_Hips"},
+       {"Spine", "Character1_Spine"},
+       {"Chest", "Character1_Spine1"},
+       {"Neck", "Character1_Neck"},
+       {"Head", "Character1_Head"},
+       {"Shoulder", "Shoulder"},
+       {"UpperArm", "Arm"},
+       {"LowerArm", "ForeArm"},
+       {"Hand", "Hand"},
+       {"UpperLeg", "UpLeg"},
+       {"LowerLeg", "Leg"},
+       {"Foot", "Foot"},
+       {"Toes", "ToeBase"}},
+      [](const std::string& p) { return "Character1_Left" + p; },
+      [](const std::string& p) { return "Character1_Right" + p; });
   return out;
 }
 
@@ -109,16 +181,25 @@ TEST(HumanoidInference, SidesAndParts) {
   };
   for (const Case& c : {Case{"mixamorig:LeftUpLeg", BodySide::kLeft, "upleg"},
                         Case{"Bip01 R Forearm", BodySide::kRight, "bip01forearm"},
-                        Case{"L_Knee", BodySide::kLeft, "knee"}, Case{"thigh_r", BodySide::kRight, "thigh"},
+                        Case{"L_Knee", BodySide::kLeft, "knee"},
+                        Case{"thigh_r", BodySide::kRight, "thigh"},
                         Case{"DEF-upper_arm.L", BodySide::kLeft, "defupperarm"},
-                        Case{"lShldr", BodySide::kLeft, "shldr"}, Case{"RHipJoint", BodySide::kRight, "hipjoint"},
-                        Case{"RIGHTHAND", BodySide::kRight, "hand"}, Case{"LowerLeg_L", BodySide::kLeft, "lowerleg"},
-                        Case{"Root", BodySide::kNone, "root"}, Case{"LowerBack", BodySide::kNone, "lowerback"},
-                        Case{"ROOT", BodySide::kNone, "root"}, Case{"Left_Hand_R", BodySide::kNone, "hand"},
-                        Case{"Ribcage", BodySide::kNone, "ribcage"}, Case{"lfemur", BodySide::kLeft, "femur"},
-                        Case{"rhipjoint", BodySide::kRight, "hipjoint"}, Case{"radius", BodySide::kNone, "radius"},
-                        Case{"lowerneck", BodySide::kNone, "lowerneck"}, Case{"ThighL", BodySide::kLeft, "thigh"},
-                        Case{"ForeArmR", BodySide::kRight, "forearm"}, Case{"HEAD", BodySide::kNone, "head"}}) {
+                        Case{"lShldr", BodySide::kLeft, "shldr"},
+                        Case{"RHipJoint", BodySide::kRight, "hipjoint"},
+                        Case{"RIGHTHAND", BodySide::kRight, "hand"},
+                        Case{"LowerLeg_L", BodySide::kLeft, "lowerleg"},
+                        Case{"Root", BodySide::kNone, "root"},
+                        Case{"LowerBack", BodySide::kNone, "lowerback"},
+                        Case{"ROOT", BodySide::kNone, "root"},
+                        Case{"Left_Hand_R", BodySide::kNone, "hand"},
+                        Case{"Ribcage", BodySide::kNone, "ribcage"},
+                        Case{"lfemur", BodySide::kLeft, "femur"},
+                        Case{"rhipjoint", BodySide::kRight, "hipjoint"},
+                        Case{"radius", BodySide::kNone, "radius"},
+                        Case{"lowerneck", BodySide::kNone, "lowerneck"},
+                        Case{"ThighL", BodySide::kLeft, "thigh"},
+                        Case{"ForeArmR", BodySide::kRight, "forearm"},
+                        Case{"HEAD", BodySide::kNone, "head"}}) {
     EXPECT_EQ(side_of_name(c.name), c.side) << c.name;
     EXPECT_EQ(part_of_name(c.name), c.part) << c.name;
   }
@@ -128,7 +209,8 @@ TEST(HumanoidInference, NamesWithoutSidesOrABodyWithoutArmsGiveNothing) {
   SkeletonDesc d = test::humanoid_desc();
   std::map<std::string, std::string> opaque;
   for (const JointDesc& j : d.joints) opaque[j.name] = "bone" + std::to_string(opaque.size());
-  EXPECT_FALSE(infer_humanoid_rig(renamed([&opaque](const std::string& name) { return opaque.at(name); })));
+  EXPECT_FALSE(
+      infer_humanoid_rig(renamed([&opaque](const std::string& name) { return opaque.at(name); })));
   std::erase_if(d.joints, [](const JointDesc& j) {
     return j.name.find("Arm") != std::string::npos || j.name.find("Hand") != std::string::npos ||
            j.name.find("Shoulder") != std::string::npos;
@@ -196,7 +278,8 @@ TEST(HumanoidInference, InferRigFallsBackToItWhenNoPresetFits) {
   ASSERT_TRUE(inferred.has_value());
   EXPECT_TRUE(inferred->from_hierarchy);
   EXPECT_EQ(inferred->matched, 21);
-  EXPECT_NE(inferred->describe().find("humanoid (21 joints named from the hierarchy"), std::string::npos);
+  EXPECT_NE(inferred->describe().find("humanoid (21 joints named from the hierarchy"),
+            std::string::npos);
   EXPECT_FALSE(infer_preset(body, std::span<const Rig>()).has_value());
 }
 

@@ -98,6 +98,12 @@ struct Chain {
       if (test(parts[static_cast<size_t>(i)])) return i;
     return -1;
   }
+  // The last such joint, or -1.
+  int find_last(int from, int to, const PartTest& test) const {
+    for (int i = std::min(to, size()) - 1; i >= std::max(from, 0); --i)
+      if (test(parts[static_cast<size_t>(i)])) return i;
+    return -1;
+  }
   int size() const { return static_cast<int>(joints.size()); }
 };
 
@@ -182,7 +188,8 @@ class HumanoidNamer {
     if (lower < 1) return false;
     int upper = c.find(0, lower, is_upper_leg);
     if (upper < 0)
-      upper = c.find(0, lower, [](const std::string& p) { return contains_any(p, {"hip"}); });
+      // The last "hip" above the knee: CMU's LHipJoint (the pelvis bone) comes before LeftHip.
+      upper = c.find_last(0, lower, [](const std::string& p) { return contains_any(p, {"hip"}); });
     if (upper < 0) upper = lower - 1;
     const int foot = c.find(lower + 1, n, [](const std::string& p) {
       return contains_any(p, {"foot", "ankle"});

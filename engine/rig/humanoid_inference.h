@@ -19,7 +19,8 @@
 // Keywords, matched in the name lower-cased with the side marker, separators and any
 // namespace ("mixamorig:") removed ("Character1_LeftLeg" -> "character1leg"), in chain order (each
 // part after the one above it); leaf joints named *end*, *nub*, *site* are tips, never parts:
-//   legs: UpperLeg  upleg | upperleg | thigh | femur, else hip, else the joint above LowerLeg;
+//   legs: UpperLeg  upleg | upperleg | thigh | femur, else the last hip above LowerLeg (CMU's
+//                   LHipJoint -> LeftHip), else the joint above LowerLeg;
 //         LowerLeg  lowerleg | loleg | knee | shin | calf | tibia, else a name ending in "leg";
 //         Foot      foot | ankle;   Toes  toe | ball, else the joint below Foot.
 //   arms: Hand      hand | wrist;   LowerArm  forearm | lowerarm | loarm | elbow;

@@ -8,11 +8,14 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <iostream>
 #include <map>
 #include <string>
 
 #include "engine/rig/mapping.h"
 #include "engine/rig/rig_inference.h"
+#include "io/bvh/bvh_reader.h"
+#include "io/config/builtin_rigs.h"
 #include "tests/engine/retarget/humanoid_fixture.h"
 
 namespace motionmill {
@@ -270,6 +273,37 @@ TEST(HumanoidInference, ClaviclesOnTheNeckMakeItTheUpperChest) {
   const Result<JointMapping> mapping = map_joints(canonical, nullptr, body, &*rig);
   ASSERT_TRUE(mapping.ok()) << mapping.status().to_string();
   EXPECT_EQ(mapping->num_mapped(), 20);
+}
+
+// The real fixtures all fit a shipped preset; named from their hierarchies instead, they
+// must agree with the preset on every body key both name (a check of the rules against
+// eight real exporters' rigs, presets written by hand).
+TEST(HumanoidInference, AgreesWithThePresetsOnTheRealFixtures) {
+  const Result<std::vector<Rig>> presets = io::builtin_rigs();
+  ASSERT_TRUE(presets.ok()) << presets.status().to_string();
+  const std::vector<std::string> files = test::bvh_fixture_files();
+  if (files.empty()) GTEST_SKIP() << "no BVH fixtures";
+  int named = 0;
+  for (const std::string& path : files) {
+    SCOPED_TRACE(path);
+    Result<io::BvhData> bvh = io::read_bvh(path);
+    ASSERT_TRUE(bvh.ok()) << bvh.status().to_string();
+    const std::optional<InferredRig> preset = infer_preset(bvh->skeleton, *presets);
+    const std::optional<Rig> guessed = infer_humanoid_rig(bvh->skeleton);
+    if (!preset || !guessed) continue;
+    ++named;
+    const std::map<std::string, std::string> by_preset(preset->rig.map.begin(),
+                                                       preset->rig.map.end());
+    for (const auto& [key, joint] : guessed->map) {
+      const auto it = by_preset.find(key);
+      if (it != by_preset.end()) {
+        EXPECT_EQ(joint, it->second) << key << " (preset " << preset->rig.name << ")";
+      }
+    }
+    std::cout << path.substr(path.find_last_of('/') + 1) << ": " << guessed->map.size()
+              << " keys\n";
+  }
+  EXPECT_GE(named, 10);
 }
 
 TEST(HumanoidInference, InferRigFallsBackToItWhenNoPresetFits) {

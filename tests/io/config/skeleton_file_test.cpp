@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+#include <optional>
+
+#include "engine/rig/rig_inference.h"
+#include "engine/skeleton/measure.h"
+#include "io/config/builtin_rigs.h"
 #include "tests/common/test_util.h"
 #include "tests/io/config/config_test_util.h"
 
@@ -59,6 +65,48 @@ TEST(SkeletonFile, ShippedChainSkeletonLoads) {
   EXPECT_EQ(s->joint_name(4), "Tip");
   EXPECT_EQ(s->offset(4), Vec3(0, 0.5, 0));
   EXPECT_TRUE(s->end_site(4).has_value());
+}
+
+// The shipped topologies for joint-position input keep their datasets' column order, stand
+// as T-poses, and are named from their hierarchies with every body key (no preset needed).
+TEST(SkeletonFile, ShippedPositionTopologiesKeepTheirOrderAndNameEveryBodyKey) {
+  const std::vector<std::pair<std::string, std::vector<std::string>>> files = {
+      {"smpl24",
+       {"Pelvis", "L_Hip", "R_Hip", "Spine1", "L_Knee", "R_Knee", "Spine2", "L_Ankle", "R_Ankle", "Spine3", "L_Foot",
+        "R_Foot", "Neck", "L_Collar", "R_Collar", "Head", "L_Shoulder", "R_Shoulder", "L_Elbow", "R_Elbow", "L_Wrist",
+        "R_Wrist", "L_Hand", "R_Hand"}},
+      {"h36m17",
+       {"Hip", "RHip", "RKnee", "RFoot", "LHip", "LKnee", "LFoot", "Spine", "Thorax", "Neck", "Head", "LShoulder",
+        "LElbow", "LWrist", "RShoulder", "RElbow", "RWrist"}}};
+  const Result<std::vector<Rig>> presets = builtin_rigs();
+  ASSERT_TRUE(presets.ok()) << presets.status().to_string();
+  for (const auto& [name, order] : files) {
+    SCOPED_TRACE(name);
+    Result<Skeleton> s = load_skeleton(test::source_path("configs/skeletons/" + name + ".toml"));
+    ASSERT_TRUE(s.ok()) << s.status().to_string();
+    ASSERT_EQ(s->num_joints(), static_cast<int>(order.size()));
+    for (JointIndex j = 0; j < s->num_joints(); ++j) EXPECT_EQ(s->joint_name(j), order[static_cast<size_t>(j)]);
+    EXPECT_TRUE(rest_pose_stands(*s));
+    const std::optional<InferredRig> rig = infer_rig(*s, *presets);
+    ASSERT_TRUE(rig.has_value());
+    EXPECT_TRUE(rig->from_hierarchy);
+    const std::map<std::string, std::string> keys(rig->rig.map.begin(), rig->rig.map.end());
+    const bool smpl = name == "smpl24";
+    EXPECT_EQ(keys.at("Hips"), smpl ? "Pelvis" : "Hip");
+    EXPECT_EQ(keys.at("LeftUpperLeg"), smpl ? "L_Hip" : "LHip");
+    EXPECT_EQ(keys.at("RightLowerLeg"), smpl ? "R_Knee" : "RKnee");
+    EXPECT_EQ(keys.at("LeftFoot"), smpl ? "L_Ankle" : "LFoot");
+    EXPECT_EQ(keys.at("LeftUpperArm"), smpl ? "L_Shoulder" : "LShoulder");
+    EXPECT_EQ(keys.at("RightLowerArm"), smpl ? "R_Elbow" : "RElbow");
+    EXPECT_EQ(keys.at("LeftHand"), smpl ? "L_Wrist" : "LWrist");
+    EXPECT_EQ(keys.at("Head"), "Head");
+    EXPECT_EQ(keys.at("Neck"), "Neck");
+    if (smpl) {
+      EXPECT_EQ(keys.at("LeftShoulder"), "L_Collar");
+      EXPECT_EQ(keys.at("LeftToes"), "L_Foot");
+      EXPECT_EQ(keys.at("UpperChest"), "Spine3");
+    }
+  }
 }
 
 TEST(SkeletonFile, WriteThenReadRoundTripsBitForBit) {

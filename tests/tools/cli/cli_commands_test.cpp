@@ -14,6 +14,7 @@
 #include "engine/skeleton/measure.h"
 #include "io/bvh/bvh_reader.h"
 #include "io/bvh/bvh_writer.h"
+#include "io/config/skeleton_file.h"
 #include "io/hdf5/archive_reader.h"
 #include "tests/engine/retarget/humanoid_fixture.h"
 #include "tests/tools/cli/archive_compare.h"
@@ -451,6 +452,46 @@ TEST(CliRetarget, PositionsFilesWithSourceSkeleton) {
   const CliResult r = run_cli(bad);
   EXPECT_EQ(r.exit_code, 2) << describe(bad, r);
   EXPECT_NE(r.err.find("skeleton"), std::string::npos) << r.err;
+}
+
+// SMPL joint positions (the shipped smpl24 topology, columns in SMPL's order) onto the
+// Mixamo layout with no rig file: the names pair through the hierarchy naming, the clip
+// completes without warnings, and the recovered bones stay rigid.
+TEST(CliRetarget, SmplPositionsRetargetThroughTheShippedTopology) {
+  TempDir dir;
+  const std::string topology = source_path("configs/skeletons/smpl24.toml");
+  Result<Skeleton> smpl = io::load_skeleton(topology);
+  ASSERT_TRUE(smpl.ok()) << smpl.status().to_string();
+  Motion motion = make_humanoid_motion(*smpl, 11, 12);
+  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);  // milder poses
+  for (JointIndex j = 0; j < smpl->num_joints(); ++j) motion.rotation(0, j) = Quat::Identity();  // neutral = T-pose
+  const Poses poses = compute_poses(*smpl, motion);
+  const std::string csv = dir / "smpl_clip.csv";
+  {
+    std::ofstream out(csv);
+    out.precision(17);
+    for (long long f = 0; f < motion.num_frames(); ++f) {
+      for (JointIndex j = 0; j < smpl->num_joints(); ++j) {
+        const Vec3& x = poses.position(f, j);
+        out << (j ? "," : "") << x.x() << "," << x.y() << "," << x.z();
+      }
+      out << "\n";
+    }
+  }
+  const std::string out = dir / "smpl.h5";
+  const std::vector<std::string> args = {"retarget", csv, "-o", out, "--source-skeleton", topology,
+                                         "--target-skeleton", data_path("skeletons/mixamo_layout.toml")};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  EXPECT_EQ(r.err.find("warning:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("reference: inferred humanoid (22 joints named from the hierarchy"), std::string::npos) << r.err;
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+  ASSERT_TRUE(reader.ok());
+  Result<io::ClipRecord> clip = reader->read_clip("smpl_clip");
+  ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+  EXPECT_EQ(clip->motion.num_frames(), 12);
+  EXPECT_LT(metric(*clip, "max_bone_length_error"), 1e-5);
+  EXPECT_LT(metric(*clip, "mean_direction_error_deg"), 10.0);
 }
 
 TEST(CliRetarget, ExistingOutputIsNotClobbered) {

@@ -78,9 +78,9 @@ double extent_along(const std::vector<Vec3>& pts, int axis) {
 }  // namespace
 
 double longest_chain_below(const Skeleton& s, JointIndex j) {
-  double best = s.end_site(j) ? s.end_site(j)->norm() : 0.0;
-  for (JointIndex c : s.children(j)) best = std::max(best, s.offset(c).norm() + longest_chain_below(s, c));
-  return best;
+  // One linear pass, no recursion: a recursive walk went as deep as the chain (a 100k-joint
+  // leg on a worker thread's stack).
+  return longest_chains(s)[static_cast<size_t>(j)];
 }
 
 std::vector<char> subtree_mask(const Skeleton& s, JointIndex root) {
@@ -130,12 +130,13 @@ constexpr double kLegMismatch = 0.25;
 std::optional<std::array<JointIndex, 2>> leg_branches(const Skeleton& s) {
   if (s.num_joints() == 0) return std::nullopt;
   const std::span<const JointIndex> branches = s.children(pelvis_joint(s));
+  const std::vector<double> chains = longest_chains(s);
   std::optional<std::array<JointIndex, 2>> best;
   double best_mismatch = INFINITY;
   for (size_t a = 0; a < branches.size(); ++a) {
     for (size_t b = a + 1; b < branches.size(); ++b) {
-      const double la = s.offset(branches[a]).norm() + longest_chain_below(s, branches[a]);
-      const double lb = s.offset(branches[b]).norm() + longest_chain_below(s, branches[b]);
+      const double la = s.offset(branches[a]).norm() + chains[static_cast<size_t>(branches[a])];
+      const double lb = s.offset(branches[b]).norm() + chains[static_cast<size_t>(branches[b])];
       if (!(la > 0.0 && lb > 0.0)) continue;
       const double mismatch = std::abs(la - lb) / std::max(la, lb);
       if (mismatch <= kLegMismatch && mismatch < best_mismatch) {  // ties keep the first pair

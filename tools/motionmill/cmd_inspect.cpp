@@ -1,7 +1,8 @@
-// `motionmill inspect FILE.(bvh|h5)`: what is in a motion file or an archive.
+// `motionmill inspect FILE.(bvh|h5|toml)`: what is in a motion file, a skeleton file or an archive.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -11,6 +12,7 @@
 #include "io/bvh/bvh_reader.h"
 #include "io/bvh/bvh_up_axis.h"
 #include "io/config/builtin_rigs.h"
+#include "io/config/skeleton_file.h"
 #include "io/hdf5/archive_summary.h"
 #include "tools/motionmill/commands.h"
 #include "tools/motionmill/run_support.h"
@@ -29,6 +31,61 @@ const char* channel_name(io::BvhChannel c) {
     case io::BvhChannel::kZrotation: return "Zrotation";
   }
   return "?";
+}
+
+// Sizes of the rest pose and the rig a run without a rig file would pair it through.
+void print_body(const Skeleton& s) {
+  if (rest_pose_stands(s)) {
+    std::printf("  height: %.6g, leg length: %.6g (file units)\n", skeleton_height(s), leg_length(s));
+  } else {
+    std::printf("  rest pose does not stand along the up axis; leg length (bone lengths): %.6g (file units)\n",
+                leg_length(s));
+  }
+  // The preset a run without a rig would pair this file through (rig_inference.h).
+  Result<std::vector<Rig>> known = io::builtin_rigs();
+  const std::optional<InferredRig> rig = known.ok() ? infer_rig(s, *known) : std::nullopt;
+  std::printf("  rig (inferred from joint names): %s\n",
+              rig ? rig->describe().c_str() : "none of the shipped presets (give a rig file)");
+  if (rig && rig->from_hierarchy) {
+    // Guessed names deserve a look: a rig file with these lines, corrected, takes over.
+    std::printf("  canonical keys (a rig file's [map] may correct them):");
+    for (const auto& [key, joint] : rig->rig.map) std::printf(" %s=\"%s\"", key.c_str(), joint.c_str());
+    std::printf("\n");
+  }
+}
+
+// One line per joint: offset, then whatever `extra` prints (a BVH's channels), End Site.
+void print_hierarchy(const Skeleton& s, const std::function<void(JointIndex)>& extra) {
+  std::printf("  hierarchy:\n");
+  std::vector<int> depth(static_cast<size_t>(s.num_joints()), 0);
+  for (JointIndex j = 0; j < s.num_joints(); ++j) {
+    if (j > 0) depth[static_cast<size_t>(j)] = depth[static_cast<size_t>(s.parent(j))] + 1;
+    const Vec3& o = s.offset(j);
+    // Indentation stops at 32 levels (a 100k-joint chain printed 10 GB of spaces).
+    constexpr int kMaxIndent = 32;
+    const int d = depth[static_cast<size_t>(j)];
+    std::printf("    %*s%s%s  offset (%.6g %.6g %.6g)", 2 * std::min(d, kMaxIndent), "",
+                d > kMaxIndent ? ("[depth " + std::to_string(d) + "] ").c_str() : "", s.joint_name(j).c_str(), o.x(),
+                o.y(), o.z());
+    extra(j);
+    if (s.end_site(j)) std::printf("  + End Site");
+    std::printf("\n");
+  }
+}
+
+// A skeleton file (DESIGN §10): a target body or a positions topology.
+int inspect_skeleton_file(const std::string& path) {
+  Result<Skeleton> s = io::load_skeleton(path);
+  if (!s.ok()) {
+    print_error(s.status());
+    return 2;
+  }
+  std::printf("%s: skeleton file\n", path.c_str());
+  std::printf("  joints: %d\n", s->num_joints());
+  std::printf("  up axis: +%c\n", "xyz"[axis_index(s->up_axis())]);
+  print_body(*s);
+  print_hierarchy(*s, [](JointIndex) {});
+  return 0;
 }
 
 int inspect_bvh(const std::string& path) {
@@ -51,45 +108,18 @@ int inspect_bvh(const std::string& path) {
               bvh->frame_time, bvh->motion.fps, static_cast<double>(bvh->motion.num_frames()) * bvh->frame_time);
   std::printf("  up axis (guessed): %s%c%s\n", up.sign < 0 ? "-" : "+", axes[axis_index(up.axis)],
               up.confident ? "" : " (low confidence)");
-  if (rest_pose_stands(s)) {
-    std::printf("  height: %.6g, leg length: %.6g (file units)\n", skeleton_height(s), leg_length(s));
-  } else {
-    std::printf("  rest pose does not stand along the up axis; leg length (bone lengths): %.6g (file units)\n",
-                leg_length(s));
-  }
-  // The preset a run without a rig would pair this file through (rig_inference.h).
-  Result<std::vector<Rig>> known = io::builtin_rigs();
-  const std::optional<InferredRig> rig = known.ok() ? infer_rig(s, *known) : std::nullopt;
-  std::printf("  rig (inferred from joint names): %s\n",
-              rig ? rig->describe().c_str() : "none of the shipped presets (give a rig file)");
-  if (rig && rig->from_hierarchy) {
-    // Guessed names deserve a look: a rig file with these lines, corrected, takes over.
-    std::printf("  canonical keys (a rig file's [map] may correct them):");
-    for (const auto& [key, joint] : rig->rig.map) std::printf(" %s=\"%s\"", key.c_str(), joint.c_str());
-    std::printf("\n");
-  }
+  print_body(s);
   if (bvh->motion.has_joint_translations()) {
     std::printf("  per-frame translations on:");
     for (JointIndex j = 0; j < s.num_joints(); ++j)
       if (bvh->motion.translation_animated[static_cast<size_t>(j)]) std::printf(" %s", s.joint_name(j).c_str());
     std::printf("\n");
   }
-  std::printf("  hierarchy:\n");
-  std::vector<int> depth(static_cast<size_t>(s.num_joints()), 0);
-  for (JointIndex j = 0; j < s.num_joints(); ++j) {
-    if (j > 0) depth[static_cast<size_t>(j)] = depth[static_cast<size_t>(s.parent(j))] + 1;
-    const Vec3& o = s.offset(j);
-    // Indentation stops at 32 levels (a 100k-joint chain printed 10 GB of spaces).
-    constexpr int kMaxIndent = 32;
-    const int d = depth[static_cast<size_t>(j)];
-    std::printf("    %*s%s%s  offset (%.6g %.6g %.6g)  channels", 2 * std::min(d, kMaxIndent), "",
-                d > kMaxIndent ? ("[depth " + std::to_string(d) + "] ").c_str() : "", s.joint_name(j).c_str(), o.x(),
-                o.y(), o.z());
+  print_hierarchy(s, [&](JointIndex j) {
+    std::printf("  channels");
     for (io::BvhChannel c : bvh->channels[static_cast<size_t>(j)].channels) std::printf(" %s", channel_name(c));
     if (bvh->channels[static_cast<size_t>(j)].channels.empty()) std::printf(" (none)");
-    if (s.end_site(j)) std::printf("  + End Site");
-    std::printf("\n");
-  }
+  });
   return 0;
 }
 
@@ -97,6 +127,7 @@ int inspect(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (ext == ".bvh") return inspect_bvh(path);
+  if (ext == ".toml") return inspect_skeleton_file(path);
   if (ext == ".h5" || ext == ".hdf5" || ext == ".partial") {
     Result<std::string> summary = io::summarize_archive(path);
     if (!summary.ok()) {
@@ -106,7 +137,7 @@ int inspect(const std::string& path) {
     std::cout << *summary;
     return 0;
   }
-  std::cerr << path << ": error: unknown file type (expected .bvh or .h5)\n";
+  std::cerr << path << ": error: unknown file type (expected .bvh, .h5 or a skeleton .toml)\n";
   return 2;
 }
 
@@ -114,8 +145,9 @@ int inspect(const std::string& path) {
 
 void add_inspect_command(CLI::App& app, ExitCode& exit_code) {
   auto path = std::make_shared<std::string>();
-  CLI::App* cmd = app.add_subcommand("inspect", "Show a BVH file's skeleton and motion, or an archive's contents");
-  cmd->add_option("file", *path, "A .bvh or .h5 file")->required()->check(CLI::ExistingFile);
+  CLI::App* cmd = app.add_subcommand(
+      "inspect", "Show a BVH file's skeleton and motion, a skeleton file's body, or an archive's contents");
+  cmd->add_option("file", *path, "A .bvh, .h5 or skeleton .toml file")->required()->check(CLI::ExistingFile);
   cmd->callback([path, &exit_code] { exit_code.value = inspect(*path); });
 }
 

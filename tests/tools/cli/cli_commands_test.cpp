@@ -124,6 +124,23 @@ TEST(CliInspect, BvhShowsJointsFramesFpsAndUpAxis) {
   EXPECT_TRUE(r.err.empty()) << r.err;
 }
 
+// A skeleton file: its body, and for names of no preset the keys found in its hierarchy.
+TEST(CliInspect, SkeletonFileShowsItsBodyAndTheKeysItsHierarchyGives) {
+  const std::vector<std::string> args = {"inspect", source_path("configs/skeletons/smpl24.toml")};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  EXPECT_NE(r.out.find("skeleton file"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("joints: 24"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("humanoid (22 joints named from the hierarchy"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("LeftUpperArm=\"L_Shoulder\""), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("L_Elbow  offset (0.26 0 0)"), std::string::npos) << r.out;
+  // A rig preset is no body: exit 2 with the file named.
+  const std::vector<std::string> rig = {"inspect", source_path("configs/rigs/cmu.toml")};
+  const CliResult bad = run_cli(rig);
+  EXPECT_EQ(bad.exit_code, 2) << describe(rig, bad);
+  EXPECT_NE(bad.err.find("cmu.toml"), std::string::npos) << bad.err;
+}
+
 // retarget -> archive; inspect lists clips, shapes and metrics; export -> BVH; inspect of
 // that BVH works; the exported BVH's joint positions equal the archive's positions.
 TEST(CliRoundTrip, RetargetInspectExportInspect) {

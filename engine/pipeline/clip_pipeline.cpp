@@ -4,11 +4,11 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <iterator>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <functional>
+#include <iterator>
 
 #include "engine/constraints/clip_constraints.h"
 #include "engine/kinematics/fk.h"
@@ -177,7 +177,6 @@ void add_constraint_summaries(const Skeleton& target, const ClipConstraints& cc,
     out.push_back(std::move(s));
   }
 }
-
 
 // A mapping that leaves most of the target, or a whole leg, following no reference joint:
 // the run goes on (those joints keep their rest pose), but a user whose two rigs name their

@@ -15,23 +15,6 @@ Status invalid(std::string msg) { return error(ErrorCode::kInvalidArgument, std:
 
 Vec3 up_vector(Axis a) { return Vec3::Unit(axis_index(a)); }
 
-// Depth of every joint (the root's 0); parents come before their children.
-std::vector<int> joint_depths(const Skeleton& s) {
-  std::vector<int> depth(static_cast<size_t>(s.num_joints()), 0);
-  for (JointIndex j = 1; j < s.num_joints(); ++j) depth[static_cast<size_t>(j)] = depth[static_cast<size_t>(s.parent(j))] + 1;
-  return depth;
-}
-
-// True when `below` is a descendant of `above` but not its child: the chain between them
-// passes through at least one other joint. Walks depth(below) - depth(above) parents.
-bool reaches_through_unmapped(const Skeleton& s, const std::vector<int>& depth, JointIndex above, JointIndex below) {
-  const int steps = depth[static_cast<size_t>(below)] - depth[static_cast<size_t>(above)];
-  if (steps < 2) return false;
-  JointIndex j = below;
-  for (int i = 0; i < steps; ++i) j = s.parent(j);
-  return j == above;
-}
-
 }  // namespace
 
 Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& target, JointMapping mapping,
@@ -100,7 +83,6 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
     }
     std::vector<Vec3> from, to;
     std::vector<double> weights;
-    const std::vector<int> reference_depth = joint_depths(reference);
     for (JointIndex k = 0; k < num_tgt; ++k) {
       const auto ku = static_cast<size_t>(k);
       const JointIndex p = target.parent(k);
@@ -126,8 +108,10 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
           pose = kabsch(from, to, weights, parent_pose);
         } else if (from.size() == 1) {
           pose = rotation_between(parent_pose * from[0], to[0]) * parent_pose;
+          // map_joints keeps ref(d) below ref(k) (k is d's nearest mapped ancestor): a
+          // parent other than ref(k) means joints in between that the target lacks.
           const JointIndex d = single_child;
-          if (reaches_through_unmapped(reference, reference_depth, rk, m.reference_of_target[static_cast<size_t>(d)])) {
+          if (reference.parent(m.reference_of_target[static_cast<size_t>(d)]) != rk) {
             plan.swing_child[ku] = d;
             plan.swing_bone[ku] = from[0];
           }

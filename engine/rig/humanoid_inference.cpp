@@ -40,7 +40,7 @@ constexpr std::string_view kSidedParts[] = {
 
 bool starts_with_sided_part(std::string_view lowered_rest) {
   return std::any_of(std::begin(kSidedParts), std::end(kSidedParts),
-                     [&](std::string_view p) { return lowered_rest.substr(0, p.size()) == p; });
+                     [&](std::string_view p) { return lowered_rest.starts_with(p); });
 }
 
 std::vector<SideMarker> side_markers(std::string_view n) {
@@ -75,11 +75,6 @@ bool contains_any(const std::string& part, std::initializer_list<std::string_vie
                      [&](std::string_view w) { return part.find(w) != std::string::npos; });
 }
 
-bool ends_with(const std::string& part, std::string_view tail) {
-  return part.size() >= tail.size() &&
-         part.compare(part.size() - tail.size(), tail.size(), tail) == 0;
-}
-
 bool is_upper_leg(const std::string& part) {
   return contains_any(part, {"upleg", "upperleg", "thigh", "femur"});
 }
@@ -110,10 +105,7 @@ struct Chain {
 class HumanoidNamer {
  public:
   explicit HumanoidNamer(const Skeleton& s)
-      : s_(s), chains_(longest_chains(s)), sizes_(static_cast<size_t>(s.num_joints()), 1) {
-    for (JointIndex j = s.num_joints() - 1; j > 0; --j)
-      sizes_[static_cast<size_t>(s.parent(j))] += sizes_[static_cast<size_t>(j)];
-  }
+      : s_(s), chains_(longest_chains(s)), sizes_(subtree_sizes(s)) {}
 
   std::optional<Rig> name() {
     const JointIndex pelvis = pelvis_joint(s_);
@@ -184,7 +176,7 @@ class HumanoidNamer {
     });
     if (lower < 0)
       lower = c.find(0, n,
-                     [](const std::string& p) { return ends_with(p, "leg") && !is_upper_leg(p); });
+                     [](const std::string& p) { return p.ends_with("leg") && !is_upper_leg(p); });
     if (lower < 1) return false;
     int upper = c.find(0, lower, is_upper_leg);
     if (upper < 0)
@@ -218,7 +210,7 @@ class HumanoidNamer {
     if (lower < 0) lower = hand - 1;
     int upper = c.find(0, lower, [](const std::string& p) {
       return contains_any(p, {"upperarm", "uparm", "humerus", "shldr"}) ||
-             (ends_with(p, "arm") && !contains_any(p, {"forearm", "lowerarm", "loarm"}));
+             (p.ends_with("arm") && !contains_any(p, {"forearm", "lowerarm", "loarm"}));
     });
     if (upper < 0) upper = lower - 1;
     if (upper < 0) return false;
@@ -282,7 +274,7 @@ class HumanoidNamer {
 
   const Skeleton& s_;
   const std::vector<double> chains_;
-  std::vector<int> sizes_;
+  const std::vector<int> sizes_;
   Rig rig_{"humanoid", s_.up_axis(), "", {}};
 };
 

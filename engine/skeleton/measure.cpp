@@ -20,13 +20,6 @@ JointIndex first_branching(const Skeleton& s, JointIndex j) {
   return j;
 }
 
-// Joints in each joint's subtree, itself included (parents come before their children).
-std::vector<int> subtree_sizes(const Skeleton& s) {
-  std::vector<int> n(static_cast<size_t>(s.num_joints()), 1);
-  for (JointIndex j = s.num_joints() - 1; j > 0; --j) n[static_cast<size_t>(s.parent(j))] += n[static_cast<size_t>(j)];
-  return n;
-}
-
 // Whether two children of j look like a left and a right leg by topology alone: as many
 // joints below each (at least a knee and an ankle), and chains of about one length.
 // `chains`: longest_chains(s).
@@ -81,6 +74,12 @@ double longest_chain_below(const Skeleton& s, JointIndex j) {
   // One linear pass, no recursion: a recursive walk went as deep as the chain (a 100k-joint
   // leg on a worker thread's stack).
   return longest_chains(s)[static_cast<size_t>(j)];
+}
+
+std::vector<int> subtree_sizes(const Skeleton& s) {
+  std::vector<int> n(static_cast<size_t>(s.num_joints()), 1);
+  for (JointIndex j = s.num_joints() - 1; j > 0; --j) n[static_cast<size_t>(s.parent(j))] += n[static_cast<size_t>(j)];
+  return n;
 }
 
 std::vector<char> subtree_mask(const Skeleton& s, JointIndex root) {
@@ -151,9 +150,10 @@ std::optional<std::array<JointIndex, 2>> leg_branches(const Skeleton& s) {
 double leg_chain_length(const Skeleton& s) {
   if (s.num_joints() == 0) return 0.0;
   const std::optional<std::array<JointIndex, 2>> legs = leg_branches(s);
-  if (!legs) return longest_chain_below(s, pelvis_joint(s));
+  const std::vector<double> chains = longest_chains(s);
+  if (!legs) return chains[static_cast<size_t>(pelvis_joint(s))];
   double sum = 0.0;
-  for (const JointIndex leg : *legs) sum += s.offset(leg).norm() + longest_chain_below(s, leg);
+  for (const JointIndex leg : *legs) sum += s.offset(leg).norm() + chains[static_cast<size_t>(leg)];
   return 0.5 * sum;
 }
 
@@ -178,12 +178,13 @@ Stance measure_stance(const Skeleton& s, std::span<const Vec3> positions, std::s
     return out;
   }
   out.standing = true;
+  const std::vector<double> chains = longest_chains(s);
   for (const JointIndex leg : *legs) {
     double lowest = INFINITY;
     const std::vector<char> in_leg = subtree_mask(s, leg);
     for (JointIndex j = leg; j < s.num_joints(); ++j)
       if (in_leg[static_cast<size_t>(j)]) lowest = std::min(lowest, low[static_cast<size_t>(j)]);
-    const double length = s.offset(leg).norm() + longest_chain_below(s, leg);
+    const double length = s.offset(leg).norm() + chains[static_cast<size_t>(leg)];
     if (!(top - lowest >= 0.5 * length)) out.standing = false;
   }
   return out;

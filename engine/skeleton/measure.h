@@ -29,6 +29,9 @@ double skeleton_size(const Skeleton& skeleton);
 // Longest sum of bone lengths from joint j down to a tip (end sites included).
 double longest_chain_below(const Skeleton& skeleton, JointIndex j);
 
+// [J]: the joints in each joint's subtree, itself included; O(joints).
+std::vector<int> subtree_sizes(const Skeleton& skeleton);
+
 // [J]: 1 for `root` and every joint below it, else 0; O(joints), where a loop asking
 // is_ancestor_or_self of every joint costs joints x depth (seconds on a 40k-joint leg).
 std::vector<char> subtree_mask(const Skeleton& skeleton, JointIndex root);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <optional>
 #include <sstream>
 
 #include "engine/math/so3.h"
@@ -26,6 +28,68 @@ double extent_of(std::span<const Vec3> pts) {
     hi = hi.cwiseMax(p);
   }
   return (hi - lo).maxCoeff();
+}
+
+// Median length of the bone ending at `joint` over up to 1025 evenly spaced frames.
+double median_bone_length(std::span<const Vec3> positions, size_t num_joints, long long num_frames, size_t joint,
+                          size_t parent, std::vector<double>& scratch) {
+  const long long samples = std::min<long long>(num_frames, 1025);
+  scratch.clear();
+  for (long long s = 0; s < samples; ++s) {
+    const long long f = samples == 1 ? 0 : s * (num_frames - 1) / (samples - 1);
+    const size_t base = static_cast<size_t>(f) * num_joints;
+    scratch.push_back((positions[base + joint] - positions[base + parent]).norm());
+  }
+  const auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
+  std::nth_element(scratch.begin(), mid, scratch.end());
+  return *mid;
+}
+
+// The topology's end sites (tips a keypoint set lacks: toes below an ankle, the top of a
+// head) carried into the neutral pose. The body's turn comes first: the weighted fit of
+// the pelvis's bones (the first joint with two or more children) from the topology onto
+// the neutral, since a clip's first frame may face any way. Each tip is then turned by the
+// minimal rotation from its bone so turned to the neutral bone, and scaled by their length
+// ratio. A tip 5 cm below a Y-up T-pose ankle in metres stays below the ankle of a Z-up
+// clip in millimetres; copied as they are, it would point up, or be 1000 times too small.
+std::vector<std::optional<Vec3>> neutral_end_sites(const Skeleton& topology, std::span<const Vec3> neutral_offsets) {
+  Quat body = Quat::Identity();
+  for (JointIndex j = 0; j < topology.num_joints(); ++j) {
+    if (topology.children(j).size() < 2) continue;
+    std::vector<Vec3> from, to;
+    std::vector<double> weights;
+    for (JointIndex c : topology.children(j)) {
+      from.push_back(topology.offset(c));
+      to.push_back(neutral_offsets[static_cast<size_t>(c)]);
+      weights.push_back(to.back().norm());
+    }
+    body = kabsch(from, to, weights, Quat::Identity());
+    break;
+  }
+  std::vector<Vec3> neutral_rest(neutral_offsets.size());
+  for (JointIndex j = 0; j < topology.num_joints(); ++j) {
+    const JointIndex p = topology.parent(j);
+    const auto ju = static_cast<size_t>(j);
+    neutral_rest[ju] = neutral_offsets[ju] + (p == kNoParent ? Vec3::Zero() : neutral_rest[static_cast<size_t>(p)]);
+  }
+  const double topology_extent = extent_of(topology.rest_positions()), neutral_extent = extent_of(neutral_rest);
+  const double body_ratio = topology_extent > 0 && neutral_extent > 0 ? neutral_extent / topology_extent : 1.0;
+  std::vector<std::optional<Vec3>> out(neutral_offsets.size());
+  for (JointIndex j = 0; j < topology.num_joints(); ++j) {
+    const auto ju = static_cast<size_t>(j);
+    const std::optional<Vec3>& tip = topology.end_site(j);
+    if (!tip) continue;
+    const Vec3& from = topology.offset(j);
+    const Vec3& to = neutral_offsets[ju];
+    if ((from - to).norm() <= 1e-12 * from.norm()) {
+      out[ju] = tip;  // the neutral is the topology's rest pose (keeps rigid round trips exact)
+    } else if (topology.parent(j) == kNoParent || from.norm() == 0.0 || to.norm() == 0.0) {
+      out[ju] = body * (*tip * body_ratio);  // no bone to follow
+    } else {
+      out[ju] = rotation_between(body * from, to) * (body * (*tip * (to.norm() / from.norm())));
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -70,11 +134,19 @@ Result<RecoveredMotion> recover_rotations(const SkeletonDesc& topology, std::spa
   if (!neutral.empty()) {
     const double tol = 1e-9 * extent_of(neutral);
     offsets[0] = neutral[0];
+    std::vector<double> scratch;
     for (JointIndex j = 1; j < topo.num_joints(); ++j) {
       const auto ju = static_cast<size_t>(j);
       const auto pu = static_cast<size_t>(topo.parent(j));
       offsets[ju] = neutral[ju] - neutral[pu];
       rest_length[ju] = offsets[ju].norm();
+      if (options.median_lengths && num_frames > 0 && rest_length[ju] > tol) {
+        const double median = median_bone_length(positions, num_joints, num_frames, ju, pu, scratch);
+        if (median > tol && std::abs(median - rest_length[ju]) > 1e-12 * rest_length[ju]) {
+          offsets[ju] *= median / rest_length[ju];
+          rest_length[ju] = median;
+        }
+      }
       if (rest_length[ju] <= tol) {
         if (!options.allow_coincident_joints)
           return fail(ErrorCode::kBadStructure,
@@ -85,7 +157,7 @@ Result<RecoveredMotion> recover_rotations(const SkeletonDesc& topology, std::spa
       }
     }
   }
-  out.skeleton = topo.with_offsets(offsets);
+  out.skeleton = topo.with_offsets(offsets).with_end_sites(neutral_end_sites(topo, offsets));
   const Skeleton& skel = out.skeleton;
   out.motion = make_rest_motion(skel, num_frames, fps);
   out.bone_length_variation.assign(num_joints, 0.0);

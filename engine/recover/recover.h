@@ -1,10 +1,13 @@
 #pragma once
 // Algorithm 1 (DESIGN §1): joint rotations recovered from joint positions, in closed form.
 //
-// Input: a topology (names and parents; its offsets are ignored) and world positions of
-// every joint for F frames, frame-major (entry f * J + j, the topology's joint order).
-// The neutral pose is the rest pose of the result: offsets o_j = n_j - n_parent (the root's
-// offset is its neutral world position), so recovered rotations are relative to it.
+// Input: a topology (names and parents) and world positions of every joint for F frames,
+// frame-major (entry f * J + j, the topology's joint order). The neutral pose is the rest
+// pose of the result: offsets o_j = n_j - n_parent (the root's offset is its neutral world
+// position), so recovered rotations are relative to it. The topology's offsets serve only
+// its end sites (tips no keypoint marks): each is turned from the topology's bone onto the
+// neutral bone and scaled by their length ratio, so it keeps its place on the body in any
+// unit and up axis.
 // Per frame, top-down, global rotations G_j:
 //   - two or more children: weighted Kabsch from the neutral child vectors to the posed
 //     child vectors (weights = neutral bone lengths);
@@ -38,13 +41,19 @@ struct RecoverOptions {
   // carries no direction, so it gets weight 0 in its parent's fit, and a joint whose only
   // child coincides with it inherits its parent's rotation.
   bool allow_coincident_joints = false;
+  // Each neutral bone keeps its direction but takes its median length over the clip (up
+  // to 1025 evenly spaced frames): keypoints from capture or pose estimation are noisy,
+  // and one noisy neutral frame would otherwise set every bone's length for the whole
+  // clip (and with them the leg length that scales the root). Rigid input is unchanged.
+  bool median_lengths = false;
 };
 
 struct RecoveredMotion {
   Skeleton skeleton;  // the topology with offsets from the neutral pose
   Motion motion;      // local rotations and root translations (no joint translations)
   // [J]: max over frames of |len_f - len_0| / len_0 of the bone ending at j (len_0 the
-  // neutral length); 0 for the root and for zero-length neutral bones.
+  // neutral length, or the median with median_lengths); 0 for the root and for
+  // zero-length neutral bones.
   std::vector<double> bone_length_variation;
 };
 

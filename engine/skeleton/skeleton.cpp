@@ -63,6 +63,12 @@ Skeleton Skeleton::with_offsets(std::span<const Vec3> offsets) const {
   return copy;
 }
 
+Skeleton Skeleton::with_end_sites(std::span<const std::optional<Vec3>> end_sites) const {
+  Skeleton copy = *this;
+  copy.end_sites_.assign(end_sites.begin(), end_sites.end());
+  return copy;
+}
+
 Result<Skeleton> build_skeleton(const SkeletonDesc& desc) {
   const auto fail = [](std::string msg, const std::string& joint) {
     ErrorContext ctx;

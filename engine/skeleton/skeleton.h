@@ -55,6 +55,8 @@ class Skeleton {
 
   // Returns a copy with other offsets (same topology); sizes must match.
   Skeleton with_offsets(std::span<const Vec3> offsets) const;
+  // Returns a copy with other end sites (entries must be finite); sizes must match.
+  Skeleton with_end_sites(std::span<const std::optional<Vec3>> end_sites) const;
 
  private:
   friend Result<Skeleton> build_skeleton(const SkeletonDesc& desc);

@@ -5,11 +5,11 @@
 
 #include <tbb/task_group.h>
 
-#include "engine/recover/recover.h"
 #include "io/bvh/bvh_reader.h"
 #include "io/common/text_file.h"
 #include "io/hdf5/sha256.h"
 #include "io/positions/positions.h"
+#include "io/positions/upright_recovery.h"
 
 namespace motionmill::io {
 
@@ -108,16 +108,18 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
     ctx.file = task.source;
     return Status(ErrorCode::kParse, "no frames", std::move(ctx));
   }
-  // The first frame is the neutral pose F_0 (the seed's convention).
-  Result<RecoveredMotion> recovered = recover_rotations(topology, positions->positions, options_.positions_fps);
-  if (!recovered.ok()) return std::move(recovered).take_status().with_file(task.source);
-  clip.skeleton = std::move(recovered->skeleton);
-  clip.motion = std::move(recovered->motion);
+  // The first frame's bone directions are the neutral pose F_0 (the seed's convention),
+  // with each bone's median length; the clip's up axis is guessed from its poses.
+  Result<UprightRecovery> upright = recover_upright(topology, positions->positions, options_.positions_fps);
+  if (!upright.ok()) return std::move(upright).take_status().with_file(task.source);
+  RecoveredMotion& recovered = upright->recovered;
+  clip.skeleton = std::move(recovered.skeleton);
+  clip.motion = std::move(recovered.motion);
   double worst = 0;
   JointIndex worst_joint = 0;
-  for (size_t j = 0; j < recovered->bone_length_variation.size(); ++j) {
-    if (recovered->bone_length_variation[j] > worst) {
-      worst = recovered->bone_length_variation[j];
+  for (size_t j = 0; j < recovered.bone_length_variation.size(); ++j) {
+    if (recovered.bone_length_variation[j] > worst) {
+      worst = recovered.bone_length_variation[j];
       worst_joint = static_cast<JointIndex>(j);
     }
   }
@@ -125,7 +127,7 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
     clip.warnings.push_back(task.source + ": warning: bone lengths vary by up to " +
                             std::to_string(100.0 * worst) + "% over the clip (joint \"" +
                             clip.skeleton.joint_name(worst_joint) +
-                            "\"); the neutral frame's lengths are used");
+                            "\"); each bone's median length is used");
   }
   return clip;
 }

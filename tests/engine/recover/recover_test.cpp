@@ -108,6 +108,68 @@ TEST(RecoverRotations, BoneDirectionsMatchAndVariationReportedForNoisyInput) {
   }
 }
 
+TEST(RecoverRotations, MedianLengthsIgnoreANoisyNeutralFrame) {
+  const Skeleton body = make_humanoid();
+  const Motion clip = make_humanoid_motion(body, 5, 31);
+  std::vector<Vec3> x = positions_of(body, clip);
+  // A keypoint glitch in the neutral frame: one forearm 30% too long (its hand moved out
+  // along the bone, so the bone's direction is still right).
+  const JointIndex hand = *body.find("LeftHand");
+  const JointIndex elbow = body.parent(hand);
+  ASSERT_TRUE(body.children(hand).empty());
+  x[static_cast<size_t>(hand)] = x[static_cast<size_t>(elbow)] + 1.3 * (x[static_cast<size_t>(hand)] - x[static_cast<size_t>(elbow)]);
+  const double length = body.offset(hand).norm();
+
+  Result<RecoveredMotion> first_frame = recover_rotations(body.to_desc(), x, clip.fps);
+  ASSERT_TRUE(first_frame.ok()) << first_frame.status().to_string();
+  EXPECT_NEAR(first_frame->skeleton.offset(hand).norm(), 1.3 * length, 1e-12);
+
+  RecoverOptions options;
+  options.median_lengths = true;
+  Result<RecoveredMotion> median = recover_rotations(body.to_desc(), x, clip.fps, options);
+  ASSERT_TRUE(median.ok()) << median.status().to_string();
+  for (JointIndex j = 1; j < body.num_joints(); ++j)
+    EXPECT_NEAR(median->skeleton.offset(j).norm(), body.offset(j).norm(), 1e-12) << body.joint_name(j);
+  // Every other frame is reproduced exactly; the glitched frame keeps its directions.
+  const std::vector<Vec3> y = positions_of(median->skeleton, median->motion);
+  const size_t nj = static_cast<size_t>(body.num_joints());
+  EXPECT_LE(max_distance(std::span<const Vec3>(y).subspan(nj), std::span<const Vec3>(x).subspan(nj)),
+            1e-6 * skeleton_height(body));
+  EXPECT_NEAR(median->bone_length_variation[static_cast<size_t>(hand)], 0.3, 1e-9);
+}
+
+TEST(RecoverRotations, EndSitesFollowTheirBoneIntoAnotherUnitAndUpAxis) {
+  // The topology: a Y-up leg in metres whose ankle tip is 5 cm down and 10 cm forward.
+  SkeletonDesc desc;
+  desc.joints = {{"Hip", "", Vec3(0, 0.9, 0), {}},
+                 {"Knee", "Hip", Vec3(0, -0.4, 0), {}},
+                 {"Ankle", "Knee", Vec3(0, -0.4, 0), Vec3(0, -0.05, 0.1)}};
+  // The clip: Z up, in millimetres, a leg of 0.8 m standing straight.
+  const std::vector<Vec3> x = {Vec3(0, 0, 900), Vec3(0, 0, 500), Vec3(0, 0, 100)};
+  Result<RecoveredMotion> r = recover_rotations(desc, x, 30.0);
+  ASSERT_TRUE(r.ok()) << r.status().to_string();
+  const std::optional<Vec3>& tip = r->skeleton.end_site(2);
+  ASSERT_TRUE(tip.has_value());
+  EXPECT_NEAR(tip->z(), -50.0, 1e-9);  // still below the ankle, scaled by 1000
+  EXPECT_NEAR(tip->norm(), 1000.0 * Vec3(0, -0.05, 0.1).norm(), 1e-9);
+  // A neutral that is the topology's own rest pose keeps the end sites bit for bit.
+  const Skeleton body = make_humanoid();
+  Result<RecoveredMotion> same = recover_rotations(body.to_desc(), body.rest_positions(), 30.0);
+  ASSERT_TRUE(same.ok());
+  for (JointIndex j = 0; j < body.num_joints(); ++j) EXPECT_EQ(same->skeleton.end_site(j), body.end_site(j));
+  // A neutral facing another way (a clip's first frame): the tips turn with the body.
+  const Quat turn(Eigen::AngleAxisd(2.5, Vec3::UnitY()));
+  std::vector<Vec3> turned = body.rest_positions();
+  for (Vec3& p : turned) p = turn * p;
+  Result<RecoveredMotion> facing = recover_rotations(body.to_desc(), turned, 30.0);
+  ASSERT_TRUE(facing.ok());
+  for (JointIndex j = 0; j < body.num_joints(); ++j) {
+    if (!body.end_site(j)) continue;
+    ASSERT_TRUE(facing->skeleton.end_site(j).has_value());
+    EXPECT_LE((*facing->skeleton.end_site(j) - turn * *body.end_site(j)).norm(), 1e-12) << body.joint_name(j);
+  }
+}
+
 TEST(RecoverRotations, ZeroFramesIsValid) {
   const Skeleton body = make_humanoid();
   Result<RecoveredMotion> r = recover_rotations(body.to_desc(), {}, 30.0);

@@ -511,6 +511,75 @@ TEST(CliRetarget, SmplPositionsRetargetThroughTheShippedTopology) {
   EXPECT_LT(metric(*clip, "mean_direction_error_deg"), 10.0);
 }
 
+// Positions files carry no up axis: Human3.6M and AMASS are Z up (H36M in millimetres), a
+// pose estimator's camera frame is Y down, and a clip's first frame (its neutral pose)
+// may face any way. The same motion in each lands on the target standing, at the same
+// heights.
+TEST(CliRetarget, PositionsStandUpWhateverTheirUpAxisAndUnit) {
+  TempDir dir;
+  const std::string topology = source_path("configs/skeletons/smpl24.toml");
+  Result<Skeleton> smpl = io::load_skeleton(topology);
+  ASSERT_TRUE(smpl.ok()) << smpl.status().to_string();
+  Motion motion = make_humanoid_motion(*smpl, 7, 10);
+  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);
+  for (JointIndex j = 0; j < smpl->num_joints(); ++j) motion.rotation(0, j) = Quat::Identity();
+  const Poses poses = compute_poses(*smpl, motion);
+  struct Variant {
+    std::string name;
+    std::function<Vec3(const Vec3&)> from_y_up;
+  };
+  const std::vector<Variant> variants = {
+      {"y_up_m", [](const Vec3& p) -> Vec3 { return p; }},
+      {"z_up_mm", [](const Vec3& p) -> Vec3 { return Vec3(p.x(), -p.z(), p.y()) * 1000.0; }},
+      {"y_down_m", [](const Vec3& p) -> Vec3 { return Vec3(p.x(), -p.y(), -p.z()); }},  // a half turn about X
+      {"y_up_facing_x_m", [](const Vec3& p) -> Vec3 { return Vec3(p.z(), p.y(), -p.x()); }},  // a first frame facing +X
+  };
+  const std::string target_path = data_path("skeletons/mixamo_layout.toml");
+  Result<Skeleton> target = io::load_skeleton(target_path);
+  ASSERT_TRUE(target.ok());
+  const double height = skeleton_height(*target);
+  const JointIndex hips = *target->find("mixamorig:Hips"), head = *target->find("mixamorig:Head");
+  std::vector<io::ClipRecord> clips;
+  for (const Variant& v : variants) {
+    SCOPED_TRACE(v.name);
+    const std::string csv = dir / (v.name + ".csv");
+    {
+      std::ofstream out(csv);
+      out.precision(17);
+      for (long long f = 0; f < motion.num_frames(); ++f) {
+        for (JointIndex j = 0; j < smpl->num_joints(); ++j) {
+          const Vec3 x = v.from_y_up(poses.position(f, j));
+          out << (j ? "," : "") << x.x() << "," << x.y() << "," << x.z();
+        }
+        out << "\n";
+      }
+    }
+    const std::string out = dir / (v.name + ".h5");
+    const std::vector<std::string> args = {"retarget", csv, "-o", out, "--source-skeleton", topology,
+                                           "--target-skeleton", target_path};
+    const CliResult r = run_cli(args);
+    ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+    Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+    ASSERT_TRUE(reader.ok());
+    Result<io::ClipRecord> clip = reader->read_clip(v.name);
+    ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+    ASSERT_EQ(clip->positions.size(), static_cast<size_t>(motion.num_frames() * target->num_joints()));
+    clips.push_back(std::move(*clip));
+  }
+  const auto at = [&](const io::ClipRecord& c, long long f, JointIndex j) {
+    return c.positions[static_cast<size_t>(f * target->num_joints() + j)];
+  };
+  for (long long f = 0; f < motion.num_frames(); ++f) {
+    for (const io::ClipRecord& c : clips) {
+      EXPECT_GT(at(c, f, head).y() - at(c, f, hips).y(), 0.2 * height) << c.name << " frame " << f;  // upright
+      EXPECT_NEAR(at(c, f, hips).y(), at(clips[0], f, hips).y(), 1e-4 * height) << c.name << " frame " << f;
+      EXPECT_NEAR(at(c, f, head).y(), at(clips[0], f, head).y(), 1e-4 * height) << c.name << " frame " << f;
+    }
+  }
+  for (const io::ClipRecord& c : clips)
+    EXPECT_NEAR(metric(c, "mean_direction_error_deg"), metric(clips[0], "mean_direction_error_deg"), 1e-6) << c.name;
+}
+
 TEST(CliRetarget, ExistingOutputIsNotClobbered) {
   TempDir dir;
   const std::string out = dir / "o.h5";

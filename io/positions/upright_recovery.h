@@ -1,0 +1,32 @@
+#pragma once
+// A positions file's rotations recovered standing up (Algorithm 1 on file input).
+//
+// Positions files carry no up axis and datasets differ: Human3.6M and AMASS are Z up, a
+// pose estimator's camera frame is Y down, and a topology file's up_axis describes its own
+// offsets, not the clip. So the clip's up is guessed from its poses as a BVH's is
+// (guess_clip_up_axis, io/bvh/bvh_up_axis.h: the legs' direction in frames spread through
+// the clip). A confident guess becomes the skeleton's up axis; a clip whose up points down
+// that axis is first turned a half turn about the next axis, so that its neutral pose
+// stands and aligns with a standing target (a minimal rotation between opposite vectors
+// is undefined). Without a confident guess the topology's up axis is kept.
+//
+// Bone lengths are each bone's median over the clip (RecoverOptions::median_lengths).
+
+#include <vector>
+
+#include "engine/core/result.h"
+#include "engine/recover/recover.h"
+#include "engine/skeleton/measure.h"
+
+namespace motionmill::io {
+
+struct UprightRecovery {
+  RecoveredMotion recovered;
+  UpAxisGuess up;        // the clip's up as guessed (sign -1: it pointed down the axis)
+  bool turned = false;   // the positions were turned a half turn before recovery
+};
+
+// `positions`: frame-major [frames x joints] world positions (turned in place when needed).
+Result<UprightRecovery> recover_upright(const SkeletonDesc& topology, std::vector<Vec3>& positions, double fps);
+
+}  // namespace motionmill::io

@@ -45,6 +45,9 @@ struct SourceSpec {
   std::vector<int> pattern_lines;     // line of each pattern (for messages downstream)
   std::string skeleton, rig;          // resolved paths or ""
   std::string neutral = "rest";       // rest | first_frame
+  // auto (guessed from each clip's poses) | x | y | z | -x | -y | -z (an up pointing down
+  // that axis: the clip is turned a half turn so that it stands)
+  std::string up_axis = "auto";
 };
 
 struct TargetSpec {

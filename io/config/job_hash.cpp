@@ -51,6 +51,8 @@ std::string config_hash(const JobSpec& job) {
   file_field(h, "source.skeleton", job.source.skeleton, job.directory);
   file_field(h, "source.rig", job.source.rig, job.directory);
   h.field("source.neutral", job.source.neutral);
+  // Hashed only when set, so that archives of jobs without it keep their hash (resume).
+  if (job.source.up_axis != "auto") h.field("source.up_axis", job.source.up_axis);
 
   file_field(h, "target.bvh", job.target.bvh, job.directory);
   file_field(h, "target.skeleton", job.target.skeleton, job.directory);

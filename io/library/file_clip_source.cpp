@@ -5,6 +5,8 @@
 
 #include <tbb/task_group.h>
 
+#include "engine/motion/world_turn.h"
+
 #include "io/bvh/bvh_reader.h"
 #include "io/common/text_file.h"
 #include "io/hdf5/sha256.h"
@@ -19,6 +21,25 @@ std::string lower_extension(const std::string& path) {
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return ext;
 }
+
+// A BVH's up axis is the reader's guess (the legs over posed frames), which keeps only the
+// axis: a BVH is turned only when told (source.up_axis "-y" etc.), since a clip derived
+// from it ([target.scale]) is expected in the file's own frame, and exporters whose rest
+// pose lies keep legs that mislead a sign.
+Status orient_bvh_clip(LoadedClip& clip, const std::optional<UpAxisGuess>& forced) {
+  if (!forced) return {};
+  const UpAxisGuess up = *forced;
+  SkeletonDesc desc = clip.skeleton.to_desc();
+  desc.up_axis = up.axis;
+  MOTIONMILL_ASSIGN_OR_RETURN(clip.skeleton, build_skeleton(desc));
+  if (up.sign < 0) {
+    const Quat turn = half_turn_after(up.axis);
+    MOTIONMILL_ASSIGN_OR_RETURN(clip.skeleton, turn_skeleton(clip.skeleton, turn));
+    turn_motion(clip.motion, turn);
+  }
+  return {};
+}
+
 }  // namespace
 
 std::string clip_name_of(const std::string& path) { return std::filesystem::path(path).stem().string(); }
@@ -89,6 +110,7 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
     clip.skeleton = std::move(bvh->skeleton);
     clip.motion = std::move(bvh->motion);
     clip.warnings = std::move(bvh->warnings);
+    MOTIONMILL_RETURN_IF_ERROR(orient_bvh_clip(clip, options_.source_up));
     return clip;
   }
   clip.source_sha256 = sha256_hex(bytes);
@@ -110,7 +132,7 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
   }
   // The first frame's bone directions are the neutral pose F_0 (the seed's convention),
   // with each bone's median length; the clip's up axis is guessed from its poses.
-  Result<UprightRecovery> upright = recover_upright(topology, positions->positions, options_.positions_fps);
+  Result<UprightRecovery> upright = recover_upright(topology, positions->positions, options_.positions_fps, options_.source_up);
   if (!upright.ok()) return std::move(upright).take_status().with_file(task.source);
   RecoveredMotion& recovered = upright->recovered;
   clip.skeleton = std::move(recovered.skeleton);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "engine/scheduler/library_runner.h"
+#include "engine/skeleton/measure.h"
 #include "engine/skeleton/skeleton_desc.h"
 #include "engine/rig/rig.h"
 
@@ -22,6 +23,10 @@ struct FileSourceOptions {
   std::string topology_path;                       // for messages
   double positions_fps = 30.0;                     // positions files carry no frame rate
   std::string length_unit;                         // from the source rig, informative
+  // The source's up axis (the job's source.up_axis): nullopt = guessed from each clip's
+  // poses; else its axis is the skeleton's, and a negative sign turns the clip a half turn
+  // so that it stands (engine/motion/world_turn.h).
+  std::optional<UpAxisGuess> source_up;
 };
 
 class FileClipSource final : public ClipSource {

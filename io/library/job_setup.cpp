@@ -79,6 +79,15 @@ Result<PreparedJob> prepare_job(const JobSpec& job) {
     p.retarget.root.kind = RootMode::Kind::kLegRatio;
   }
   p.retarget.reference_neutral_first_frame = job.source.neutral == "first_frame";
+  if (job.source.up_axis != "auto") {
+    const std::string& a = job.source.up_axis;
+    UpAxisGuess up;
+    up.sign = a[0] == '-' ? -1 : 1;
+    const char letter = a.back();
+    up.axis = letter == 'x' ? Axis::kX : (letter == 'z' ? Axis::kZ : Axis::kY);
+    up.confident = true;
+    out.source.source_up = up;
+  }
 
   if (job.contacts.enabled) {
     p.contacts.feet = job.contacts.feet;

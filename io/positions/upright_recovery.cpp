@@ -1,27 +1,27 @@
 #include "io/positions/upright_recovery.h"
 
+#include "engine/motion/world_turn.h"
 #include "io/bvh/bvh_up_axis.h"
 
 namespace motionmill::io {
 
-Result<UprightRecovery> recover_upright(const SkeletonDesc& topology, std::vector<Vec3>& positions, double fps) {
+Result<UprightRecovery> recover_upright(const SkeletonDesc& topology, std::vector<Vec3>& positions, double fps,
+                                       const std::optional<UpAxisGuess>& forced) {
   RecoverOptions options;
   options.median_lengths = true;
   UprightRecovery out;
-  MOTIONMILL_ASSIGN_OR_RETURN(out.recovered, recover_rotations(topology, positions, fps, options));
-  out.up = guess_clip_up_axis(out.recovered.skeleton, out.recovered.motion);
-  if (!out.up.confident || (out.up.axis == topology.up_axis && out.up.sign > 0)) return out;
-
+  if (forced) {
+    out.up = *forced;
+  } else {
+    MOTIONMILL_ASSIGN_OR_RETURN(out.recovered, recover_rotations(topology, positions, fps, options));
+    out.up = guess_clip_up_axis(out.recovered.skeleton, out.recovered.motion);
+    if (!out.up.confident || (out.up.axis == topology.up_axis && out.up.sign > 0)) return out;
+  }
   SkeletonDesc oriented = topology;
   oriented.up_axis = out.up.axis;
   if (out.up.sign < 0) {
-    // A half turn about the next axis negates the up axis and the one after it.
-    const int up = axis_index(out.up.axis);
-    const int other = (up + 2) % 3;
-    for (Vec3& x : positions) {
-      x[up] = -x[up];
-      x[other] = -x[other];
-    }
+    const Quat turn = half_turn_after(out.up.axis);
+    for (Vec3& x : positions) x = turn * x;
     out.turned = true;
   }
   MOTIONMILL_ASSIGN_OR_RETURN(out.recovered, recover_rotations(oriented, positions, fps, options));

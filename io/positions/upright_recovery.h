@@ -8,10 +8,13 @@
 // the clip). A confident guess becomes the skeleton's up axis; a clip whose up points down
 // that axis is first turned a half turn about the next axis, so that its neutral pose
 // stands and aligns with a standing target (a minimal rotation between opposite vectors
-// is undefined). Without a confident guess the topology's up axis is kept.
+// is undefined). Without a confident guess the topology's up axis is kept. A `forced` up
+// (the job's source.up_axis) replaces the guess: for clips the legs mislead (a handstand,
+// a crawl).
 //
 // Bone lengths are each bone's median over the clip (RecoverOptions::median_lengths).
 
+#include <optional>
 #include <vector>
 
 #include "engine/core/result.h"
@@ -22,11 +25,12 @@ namespace motionmill::io {
 
 struct UprightRecovery {
   RecoveredMotion recovered;
-  UpAxisGuess up;        // the clip's up as guessed (sign -1: it pointed down the axis)
+  UpAxisGuess up;        // the clip's up as guessed or forced (sign -1: it pointed down the axis)
   bool turned = false;   // the positions were turned a half turn before recovery
 };
 
 // `positions`: frame-major [frames x joints] world positions (turned in place when needed).
-Result<UprightRecovery> recover_upright(const SkeletonDesc& topology, std::vector<Vec3>& positions, double fps);
+Result<UprightRecovery> recover_upright(const SkeletonDesc& topology, std::vector<Vec3>& positions, double fps,
+                                       const std::optional<UpAxisGuess>& forced = std::nullopt);
 
 }  // namespace motionmill::io

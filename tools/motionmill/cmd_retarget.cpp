@@ -14,7 +14,7 @@ namespace {
 
 struct RetargetArgs {
   std::string input, output, config;
-  std::string target_bvh, target_rig, target_skeleton, target_rig_map, source_rig, source_skeleton;
+  std::string target_bvh, target_rig, target_skeleton, target_rig_map, source_rig, source_skeleton, source_up;
   std::vector<std::string> scale;
   std::string rest_alignment, root_translation;
   int threads = 0;
@@ -79,6 +79,7 @@ Result<io::JobSpec> build_job(const RetargetArgs& a) {
                         "--scale GROUP=F, or --config with a [target] table");
   if (!a.source_rig.empty()) job.source.rig = abs(a.source_rig);
   if (!a.source_skeleton.empty()) job.source.skeleton = abs(a.source_skeleton);
+  if (!a.source_up.empty()) job.source.up_axis = a.source_up;
   if (!a.rest_alignment.empty()) job.retarget.rest_alignment = a.rest_alignment;
   if (!a.root_translation.empty()) job.retarget.root_translation = a.root_translation;
   job.source.files = {abs(a.input)};
@@ -122,6 +123,10 @@ void add_retarget_command(CLI::App& app, ExitCode& exit_code) {
   cmd->add_option("--source-rig", a->source_rig, "Rig preset for the reference's joint names")->check(CLI::ExistingFile);
   cmd->add_option("--source-skeleton", a->source_skeleton, "Topology (skeleton file) for .npy/.csv positions input")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--source-up", a->source_up,
+                  "The reference's up axis: auto (default: guessed from the poses) | y | z | x | -y | -z | -x "
+                  "(-y: Y down, e.g. a camera frame)")
+      ->check(CLI::IsMember({"auto", "x", "y", "z", "-x", "-y", "-z"}));
   cmd->add_option("--rest-alignment", a->rest_alignment, "bone_direction (default) | none")
       ->check(CLI::IsMember({"bone_direction", "none"}));
   cmd->add_option("--root-translation", a->root_translation, "leg_ratio (default) | copy")

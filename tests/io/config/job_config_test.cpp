@@ -480,6 +480,24 @@ TEST(JobConfig, HashChangesWithResultSettingsOnly) {
   EXPECT_NE(hash_of(""), h0);
 }
 
+TEST(JobConfig, SourceUpAxisIsAutoUnlessGivenAndHashedOnlyWhenGiven) {
+  JobFolder f;
+  const auto job_with = [&](const std::string& source_line) {
+    return load_job(f.job("[source]\nfiles = [\"clips/a.bvh\"]\n" + source_line + "[target.scale]\narms = 1.4\n"));
+  };
+  Result<JobSpec> plain = job_with(""), automatic = job_with("up_axis = \"auto\"\n"),
+                  down = job_with("up_axis = \"-y\"\n"), z = job_with("up_axis = \"z\"\n");
+  ASSERT_TRUE(plain.ok() && automatic.ok() && down.ok() && z.ok()) << down.status().to_string();
+  EXPECT_EQ(plain->source.up_axis, "auto");
+  EXPECT_EQ(down->source.up_axis, "-y");
+  EXPECT_EQ(config_hash(*automatic), config_hash(*plain));  // archives of older jobs still resume
+  EXPECT_NE(config_hash(*down), config_hash(*plain));
+  EXPECT_NE(config_hash(*down), config_hash(*z));
+  const std::string path = f.job("[source]\nfiles = []\nup_axis = \"down\"\n[target.scale]\n");
+  EXPECT_TRUE(failed_at(load_job(path, no_files()).status(), ErrorCode::kConfig, path, 3,
+                        "source.up_axis: expected \"auto\", \"x\", \"y\", \"z\", \"-x\", \"-y\" or \"-z\", got \"down\""));
+}
+
 TEST(JobConfig, DefaultTomlIsTheEmbeddedTextAndParses) {
   Result<std::string> file = read_file(test::source_path("configs/default.toml"));
   ASSERT_TRUE(file.ok()) << file.status().to_string();

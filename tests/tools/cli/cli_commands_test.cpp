@@ -11,6 +11,7 @@
 #include <regex>
 
 #include "engine/kinematics/fk.h"
+#include "engine/motion/world_turn.h"
 #include "engine/skeleton/measure.h"
 #include "io/bvh/bvh_reader.h"
 #include "io/bvh/bvh_writer.h"
@@ -578,6 +579,68 @@ TEST(CliRetarget, PositionsStandUpWhateverTheirUpAxisAndUnit) {
   }
   for (const io::ClipRecord& c : clips)
     EXPECT_NEAR(metric(c, "mean_direction_error_deg"), metric(clips[0], "mean_direction_error_deg"), 1e-6) << c.name;
+  // --source-up replaces the guess: the Z-up clip read as Y up lies on its back.
+  const std::string lying = dir / "lying.h5";
+  const std::vector<std::string> args = {"retarget", dir / "z_up_mm.csv", "-o", lying, "--source-skeleton", topology,
+                                         "--target-skeleton", target_path, "--source-up", "y"};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(lying);
+  ASSERT_TRUE(reader.ok());
+  Result<io::ClipRecord> clip = reader->read_clip("z_up_mm");
+  ASSERT_TRUE(clip.ok());
+  EXPECT_LT(std::abs(at(*clip, 0, head).y() - at(*clip, 0, hips).y()), 0.1 * height);
+}
+
+// A BVH exported Y down (its rest pose and its poses upside down) stands up on the target
+// like the original when told (--source-up -y); the guess keeps only the axis.
+TEST(CliRetarget, AYDownBvhStandsUpWithSourceUp) {
+  TempDir dir;
+  Result<io::BvhData> walk = io::read_bvh(data_path("bvh/cmu_12_01_walk_cgspeed.bvh"));
+  ASSERT_TRUE(walk.ok()) << walk.status().to_string();
+  const Quat turn = half_turn_after(Axis::kY);
+  Result<Skeleton> upside_down = turn_skeleton(walk->skeleton, turn);
+  ASSERT_TRUE(upside_down.ok());
+  Motion motion = walk->motion;
+  turn_motion(motion, turn);
+  const std::string down_bvh = dir / "walk_down.bvh";
+  ASSERT_TRUE(io::write_bvh(down_bvh, *upside_down, motion, walk->channels).ok());
+
+  const std::string target_path = data_path("skeletons/mixamo_layout.toml");
+  Result<Skeleton> target = io::load_skeleton(target_path);
+  ASSERT_TRUE(target.ok());
+  const double height = skeleton_height(*target);
+  const std::optional<JointIndex> hips = target->find("mixamorig:Hips"), head = target->find("mixamorig:Head");
+  ASSERT_TRUE(hips && head);
+  const auto retarget = [&](const std::string& input, const std::string& name,
+                            std::vector<std::string> extra) -> std::optional<io::ClipRecord> {
+    const std::string out = dir / (name + ".h5");
+    std::vector<std::string> args = {"retarget", input, "-o", out, "--target-skeleton", target_path};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 0) << describe(args, r);
+    Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+    if (!reader.ok()) return std::nullopt;
+    Result<io::ClipRecord> clip = reader->read_clip(std::filesystem::path(input).stem().string());
+    if (!clip.ok()) return std::nullopt;
+    return std::move(*clip);
+  };
+  const std::optional<io::ClipRecord> original = retarget(data_path("bvh/cmu_12_01_walk_cgspeed.bvh"), "original", {});
+  const std::optional<io::ClipRecord> stood = retarget(down_bvh, "stood", {"--source-up", "-y"});
+  const std::optional<io::ClipRecord> guessed = retarget(down_bvh, "guessed", {});
+  ASSERT_TRUE(original && stood && guessed);
+  const long long frames = walk->motion.num_frames();
+  const auto at = [&](const io::ClipRecord& c, long long f, JointIndex j) {
+    return c.positions[static_cast<size_t>(f * target->num_joints() + j)];
+  };
+  long long head_down = 0;
+  for (long long f = 0; f < frames; ++f) {
+    EXPECT_NEAR(at(*stood, f, *hips).y(), at(*original, f, *hips).y(), 1e-4 * height) << "frame " << f;
+    EXPECT_NEAR(at(*stood, f, *head).y(), at(*original, f, *head).y(), 1e-4 * height) << "frame " << f;
+    if (at(*guessed, f, *head).y() < at(*guessed, f, *hips).y()) ++head_down;
+  }
+  EXPECT_EQ(head_down, frames);  // not told, the file stays as it was written
+  EXPECT_NEAR(metric(*stood, "mean_direction_error_deg"), metric(*original, "mean_direction_error_deg"), 1e-4);
 }
 
 TEST(CliRetarget, ExistingOutputIsNotClobbered) {

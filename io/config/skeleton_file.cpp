@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <unordered_map>
 
+#include "engine/skeleton/parent_first_order.h"
 #include "io/common/text_file.h"
 #include "io/config/toml_reader.h"
 
@@ -115,11 +116,8 @@ Result<SkeletonDesc> load_skeleton_file(const std::string& path) {
   return parse_skeleton_file(text, path);
 }
 
-Result<Skeleton> parse_skeleton(std::string_view text, const std::string& path_for_messages) {
-  MOTIONMILL_ASSIGN_OR_RETURN(ParsedSkeleton p, parse(text, path_for_messages));
-  Result<Skeleton> built = build_skeleton(p.desc);
-  if (built.ok()) return built;
-  Status s = std::move(built).take_status();
+// A structure error (it names a joint) at that joint's [[joint]] line.
+Status at_joint_line(const Status& s, const ParsedSkeleton& p, const std::string& path_for_messages) {
   ErrorContext ctx = s.context();
   ctx.file = path_for_messages;
   for (size_t j = 0; j < p.desc.joints.size(); ++j)
@@ -128,6 +126,35 @@ Result<Skeleton> parse_skeleton(std::string_view text, const std::string& path_f
       break;
     }
   return Status(ErrorCode::kConfig, s.message(), std::move(ctx));
+}
+
+Result<Skeleton> parse_skeleton(std::string_view text, const std::string& path_for_messages) {
+  MOTIONMILL_ASSIGN_OR_RETURN(ParsedSkeleton p, parse(text, path_for_messages));
+  Result<Skeleton> built = build_skeleton(p.desc);
+  if (built.ok()) return built;
+  return at_joint_line(built.status(), p, path_for_messages);
+}
+
+Result<PositionsTopology> parse_positions_topology(std::string_view text, const std::string& path_for_messages) {
+  MOTIONMILL_ASSIGN_OR_RETURN(ParsedSkeleton p, parse(text, path_for_messages));
+  Result<std::vector<size_t>> order = parent_first_order(p.desc);
+  if (!order.ok()) return at_joint_line(order.status(), p, path_for_messages);
+  PositionsTopology out;
+  out.skeleton = reordered(p.desc, *order);
+  if (Result<Skeleton> built = build_skeleton(out.skeleton); !built.ok())
+    return at_joint_line(built.status(), p, path_for_messages);
+  for (size_t k = 0; k < order->size(); ++k) {
+    if ((*order)[k] != k) {
+      out.file_order = std::move(*order);
+      break;
+    }
+  }
+  return out;
+}
+
+Result<PositionsTopology> load_positions_topology(const std::string& path) {
+  MOTIONMILL_ASSIGN_OR_RETURN(std::string text, read_config_text(path));
+  return parse_positions_topology(text, path);
 }
 
 Result<Skeleton> load_skeleton(const std::string& path) {

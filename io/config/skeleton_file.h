@@ -19,6 +19,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "engine/core/result.h"
 #include "engine/skeleton/skeleton.h"
@@ -31,6 +32,19 @@ Result<SkeletonDesc> parse_skeleton_file(std::string_view text, const std::strin
 // load_skeleton_file + build_skeleton.
 Result<Skeleton> load_skeleton(const std::string& path);
 Result<Skeleton> parse_skeleton(std::string_view text, const std::string& path_for_messages);
+
+// A topology for joint-position input: its joints may be listed in the dataset's column
+// order, parents before children or not (Kinect v2 / NTU RGB+D lists Neck before its parent
+// SpineShoulder). `skeleton` has them parents first (engine/skeleton/parent_first_order.h);
+// file_order[k] is the place in the file of its joint k (empty: the same order). Errors
+// as load_skeleton's, at the joint's line. A target body keeps load_skeleton: its file's
+// order is its archive's joint order.
+struct PositionsTopology {
+  SkeletonDesc skeleton;
+  std::vector<size_t> file_order;
+};
+Result<PositionsTopology> load_positions_topology(const std::string& path);
+Result<PositionsTopology> parse_positions_topology(std::string_view text, const std::string& path_for_messages);
 
 // The inverse: writes `skeleton` as a skeleton file (atomically, via PATH.partial), with
 // enough digits that reading it back gives the same offsets bit for bit. Rejects an

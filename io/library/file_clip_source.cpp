@@ -11,6 +11,7 @@
 #include "io/common/text_file.h"
 #include "io/hdf5/sha256.h"
 #include "io/positions/positions.h"
+#include "io/positions/topology_columns.h"
 #include "io/positions/upright_recovery.h"
 
 namespace motionmill::io {
@@ -130,6 +131,10 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
     ctx.file = task.source;
     return Status(ErrorCode::kParse, "no frames", std::move(ctx));
   }
+  MOTIONMILL_ASSIGN_OR_RETURN(const std::vector<size_t> columns,
+                              topology_columns(topology, options_.positions_file_order, positions->joint_names,
+                                               task.source, clip.warnings));
+  select_columns(positions->positions, columns);
   // The first frame's bone directions are the neutral pose F_0 (the seed's convention),
   // with each bone's median length; the clip's up axis is guessed from its poses.
   Result<UprightRecovery> upright = recover_upright(topology, positions->positions, options_.positions_fps, options_.source_up);

@@ -19,7 +19,8 @@
 namespace motionmill::io {
 
 struct FileSourceOptions {
-  std::optional<SkeletonDesc> positions_topology;  // required for .npy/.csv inputs
+  std::optional<SkeletonDesc> positions_topology;  // required for .npy/.csv inputs; parent-first
+  std::vector<size_t> positions_file_order;        // its joints' places in the topology file (empty: same)
   std::string topology_path;                       // for messages
   double positions_fps = 30.0;                     // positions files carry no frame rate
   std::string length_unit;                         // from the source rig, informative

@@ -61,8 +61,11 @@ Result<PreparedJob> prepare_job(const JobSpec& job) {
     p.source_rig = std::move(rig);
   }
   if (!job.source.skeleton.empty()) {
-    MOTIONMILL_ASSIGN_OR_RETURN(SkeletonDesc topology, load_skeleton_file(job.source.skeleton));
-    out.source.positions_topology = std::move(topology);
+    // A dataset's column order need not put parents first (Kinect v2, NTU RGB+D): the
+    // topology comes parents first and each clip's columns follow (io/positions/topology_columns.h).
+    MOTIONMILL_ASSIGN_OR_RETURN(PositionsTopology topology, load_positions_topology(job.source.skeleton));
+    out.source.positions_file_order = std::move(topology.file_order);
+    out.source.positions_topology = std::move(topology.skeleton);
     out.source.topology_path = job.source.skeleton;
   }
   MOTIONMILL_ASSIGN_OR_RETURN(p.target, load_target(job.target, p.source_rig));

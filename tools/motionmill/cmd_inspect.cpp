@@ -76,11 +76,23 @@ void print_hierarchy(const Skeleton& s, const std::function<void(JointIndex)>& e
 // A skeleton file (DESIGN §10): a target body or a positions topology.
 int inspect_skeleton_file(const std::string& path) {
   Result<Skeleton> s = io::load_skeleton(path);
+  bool column_order = false;
+  if (!s.ok()) {
+    // A positions topology may list its joints in its dataset's column order.
+    Result<io::PositionsTopology> topology = io::load_positions_topology(path);
+    if (topology.ok() && !topology->file_order.empty()) {
+      s = build_skeleton(topology->skeleton);
+      column_order = true;
+    }
+  }
   if (!s.ok()) {
     print_error(s.status());
     return 2;
   }
   std::printf("%s: skeleton file\n", path.c_str());
+  if (column_order)
+    std::printf("  joints listed in a dataset's column order, not parents first: a positions topology "
+                "(--source-skeleton), shown parents first\n");
   std::printf("  joints: %d\n", s->num_joints());
   std::printf("  up axis: +%c\n", "xyz"[axis_index(s->up_axis())]);
   print_body(*s);

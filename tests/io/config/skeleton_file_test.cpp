@@ -109,6 +109,44 @@ TEST(SkeletonFile, ShippedPositionTopologiesKeepTheirOrderAndNameEveryBodyKey) {
   }
 }
 
+// Kinect v2's topology keeps the SDK's joint order (NTU RGB+D's columns), which lists Neck
+// before its parent: it loads as a positions topology, parents first, and names its body.
+TEST(SkeletonFile, TheKinectTopologyLoadsParentsFirstAndNamesEveryBodyKey) {
+  const std::string path = test::source_path("configs/skeletons/kinect_v2_25.toml");
+  EXPECT_FALSE(load_skeleton(path).ok());  // not a target body as written
+  Result<PositionsTopology> t = load_positions_topology(path);
+  ASSERT_TRUE(t.ok()) << t.status().to_string();
+  ASSERT_EQ(t->skeleton.joints.size(), 25u);
+  ASSERT_EQ(t->file_order.size(), 25u);
+  std::map<std::string, size_t> place;  // joint -> its line in the file, in joint order
+  for (size_t k = 0; k < 25; ++k) place[t->skeleton.joints[k].name] = t->file_order[k];
+  EXPECT_EQ(place.at("SpineBase"), 0u);
+  EXPECT_EQ(place.at("Neck"), 2u);
+  EXPECT_EQ(place.at("SpineShoulder"), 20u);
+  EXPECT_EQ(place.at("ThumbRight"), 24u);
+  Result<Skeleton> s = build_skeleton(t->skeleton);
+  ASSERT_TRUE(s.ok());
+  EXPECT_TRUE(rest_pose_stands(*s));
+  const Result<std::vector<Rig>> presets = builtin_rigs();
+  ASSERT_TRUE(presets.ok());
+  const std::optional<InferredRig> rig = infer_rig(*s, *presets);
+  ASSERT_TRUE(rig.has_value());
+  const std::map<std::string, std::string> keys(rig->rig.map.begin(), rig->rig.map.end());
+  EXPECT_EQ(keys.at("Hips"), "SpineBase");
+  EXPECT_EQ(keys.at("Chest"), "SpineShoulder");
+  EXPECT_EQ(keys.at("LeftUpperArm"), "ShoulderLeft");
+  EXPECT_EQ(keys.at("RightHand"), "WristRight");
+  EXPECT_EQ(keys.at("LeftFoot"), "AnkleLeft");
+  EXPECT_EQ(keys.at("LeftToes"), "FootLeft");
+  EXPECT_EQ(keys.at("Head"), "Head");
+  // A listing with a real fault still fails at its line.
+  EXPECT_TRUE(failed_at(parse_positions_topology("[[joint]]\nname = \"A\"\nparent = \"B\"\noffset = [0, 1, 0]\n"
+                                                 "[[joint]]\nname = \"B\"\nparent = \"A\"\noffset = [0, 1, 0]\n",
+                                                 "t.toml")
+                            .status(),
+                        ErrorCode::kConfig, "t.toml", 1, "no root"));
+}
+
 TEST(SkeletonFile, WriteThenReadRoundTripsBitForBit) {
   test::ScratchDir dir;
   // Random offsets exercise the shortest round-trip formatting; names need escaping.

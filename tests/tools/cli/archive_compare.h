@@ -19,6 +19,14 @@
 
 namespace motionmill::test {
 
+// A clip's metric attribute by name (a test failure, and NaN, when it has none).
+inline double metric(const io::ClipRecord& clip, const std::string& name) {
+  for (const auto& [key, value] : clip.metrics)
+    if (key == name) return value;
+  ADD_FAILURE() << "no metric " << name;
+  return std::nan("");
+}
+
 inline bool same_bits(double a, double b) {
   return a == b || (std::isnan(a) && std::isnan(b));
 }

@@ -1,0 +1,269 @@
+// Joint-position input end to end: shipped topologies, the clip's up axis and unit, column
+// orders (a topology listed in its dataset's order, a CSV header in any order).
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+
+#include "engine/kinematics/fk.h"
+#include "engine/skeleton/measure.h"
+#include "io/config/skeleton_file.h"
+#include "io/hdf5/archive_reader.h"
+#include "tests/engine/retarget/humanoid_fixture.h"
+#include "tests/tools/cli/archive_compare.h"
+#include "tests/tools/cli/run_cli.h"
+
+namespace motionmill::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Writes frame-major positions as CSV, file column c holding joint columns[c] of `poses`;
+// `header` names the columns ("Name_x,Name_y,Name_z,...") when non-empty.
+void write_positions_csv(const std::string& path, const Poses& poses, long long frames, int joints,
+                         const std::vector<size_t>& columns, const std::vector<std::string>& header = {}) {
+  std::ofstream out(path);
+  out.precision(17);
+  for (size_t c = 0; c < header.size(); ++c)
+    out << (c ? "," : "") << header[c] << "_x," << header[c] << "_y," << header[c] << "_z";
+  if (!header.empty()) out << "\n";
+  for (long long f = 0; f < frames; ++f) {
+    for (size_t c = 0; c < static_cast<size_t>(joints); ++c) {
+      const Vec3& x = poses.position(f, static_cast<JointIndex>(columns[c]));
+      out << (c ? "," : "") << x.x() << "," << x.y() << "," << x.z();
+    }
+    out << "\n";
+  }
+}
+
+// SMPL joint positions (the shipped smpl24 topology, columns in SMPL's order) onto the
+// Mixamo layout with no rig file: the names pair through the hierarchy naming, the clip
+// completes without warnings, and the recovered bones stay rigid.
+TEST(CliPositions, SmplRetargetThroughTheShippedTopology) {
+  TempDir dir;
+  const std::string topology = source_path("configs/skeletons/smpl24.toml");
+  Result<Skeleton> smpl = io::load_skeleton(topology);
+  ASSERT_TRUE(smpl.ok()) << smpl.status().to_string();
+  Motion motion = make_humanoid_motion(*smpl, 11, 12);
+  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);  // milder poses
+  for (JointIndex j = 0; j < smpl->num_joints(); ++j) motion.rotation(0, j) = Quat::Identity();  // neutral = T-pose
+  const Poses poses = compute_poses(*smpl, motion);
+  const std::string csv = dir / "smpl_clip.csv";
+  {
+    std::ofstream out(csv);
+    out.precision(17);
+    for (long long f = 0; f < motion.num_frames(); ++f) {
+      for (JointIndex j = 0; j < smpl->num_joints(); ++j) {
+        const Vec3& x = poses.position(f, j);
+        out << (j ? "," : "") << x.x() << "," << x.y() << "," << x.z();
+      }
+      out << "\n";
+    }
+  }
+  const std::string out = dir / "smpl.h5";
+  const std::vector<std::string> args = {"retarget", csv, "-o", out, "--source-skeleton", topology,
+                                         "--target-skeleton", data_path("skeletons/mixamo_layout.toml")};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  EXPECT_EQ(r.err.find("warning:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("reference: inferred humanoid (22 joints named from the hierarchy"), std::string::npos) << r.err;
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+  ASSERT_TRUE(reader.ok());
+  Result<io::ClipRecord> clip = reader->read_clip("smpl_clip");
+  ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+  EXPECT_EQ(clip->motion.num_frames(), 12);
+  EXPECT_LT(metric(*clip, "max_bone_length_error"), 1e-5);
+  EXPECT_LT(metric(*clip, "mean_direction_error_deg"), 10.0);
+}
+
+// Positions files carry no up axis: Human3.6M and AMASS are Z up (H36M in millimetres), a
+// pose estimator's camera frame is Y down, and a clip's first frame (its neutral pose)
+// may face any way. The same motion in each lands on the target standing, at the same
+// heights.
+TEST(CliPositions, StandUpWhateverTheirUpAxisAndUnit) {
+  TempDir dir;
+  const std::string topology = source_path("configs/skeletons/smpl24.toml");
+  Result<Skeleton> smpl = io::load_skeleton(topology);
+  ASSERT_TRUE(smpl.ok()) << smpl.status().to_string();
+  Motion motion = make_humanoid_motion(*smpl, 7, 10);
+  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);
+  for (JointIndex j = 0; j < smpl->num_joints(); ++j) motion.rotation(0, j) = Quat::Identity();
+  const Poses poses = compute_poses(*smpl, motion);
+  struct Variant {
+    std::string name;
+    std::function<Vec3(const Vec3&)> from_y_up;
+  };
+  const std::vector<Variant> variants = {
+      {"y_up_m", [](const Vec3& p) -> Vec3 { return p; }},
+      {"z_up_mm", [](const Vec3& p) -> Vec3 { return Vec3(p.x(), -p.z(), p.y()) * 1000.0; }},
+      {"y_down_m", [](const Vec3& p) -> Vec3 { return Vec3(p.x(), -p.y(), -p.z()); }},  // a half turn about X
+      {"y_up_facing_x_m", [](const Vec3& p) -> Vec3 { return Vec3(p.z(), p.y(), -p.x()); }},  // a first frame facing +X
+  };
+  const std::string target_path = data_path("skeletons/mixamo_layout.toml");
+  Result<Skeleton> target = io::load_skeleton(target_path);
+  ASSERT_TRUE(target.ok());
+  const double height = skeleton_height(*target);
+  const JointIndex hips = *target->find("mixamorig:Hips"), head = *target->find("mixamorig:Head");
+  std::vector<io::ClipRecord> clips;
+  for (const Variant& v : variants) {
+    SCOPED_TRACE(v.name);
+    const std::string csv = dir / (v.name + ".csv");
+    {
+      std::ofstream out(csv);
+      out.precision(17);
+      for (long long f = 0; f < motion.num_frames(); ++f) {
+        for (JointIndex j = 0; j < smpl->num_joints(); ++j) {
+          const Vec3 x = v.from_y_up(poses.position(f, j));
+          out << (j ? "," : "") << x.x() << "," << x.y() << "," << x.z();
+        }
+        out << "\n";
+      }
+    }
+    const std::string out = dir / (v.name + ".h5");
+    const std::vector<std::string> args = {"retarget", csv, "-o", out, "--source-skeleton", topology,
+                                           "--target-skeleton", target_path};
+    const CliResult r = run_cli(args);
+    ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+    Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+    ASSERT_TRUE(reader.ok());
+    Result<io::ClipRecord> clip = reader->read_clip(v.name);
+    ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+    ASSERT_EQ(clip->positions.size(), static_cast<size_t>(motion.num_frames() * target->num_joints()));
+    clips.push_back(std::move(*clip));
+  }
+  const auto at = [&](const io::ClipRecord& c, long long f, JointIndex j) {
+    return c.positions[static_cast<size_t>(f * target->num_joints() + j)];
+  };
+  for (long long f = 0; f < motion.num_frames(); ++f) {
+    for (const io::ClipRecord& c : clips) {
+      EXPECT_GT(at(c, f, head).y() - at(c, f, hips).y(), 0.2 * height) << c.name << " frame " << f;  // upright
+      EXPECT_NEAR(at(c, f, hips).y(), at(clips[0], f, hips).y(), 1e-4 * height) << c.name << " frame " << f;
+      EXPECT_NEAR(at(c, f, head).y(), at(clips[0], f, head).y(), 1e-4 * height) << c.name << " frame " << f;
+    }
+  }
+  for (const io::ClipRecord& c : clips)
+    EXPECT_NEAR(metric(c, "mean_direction_error_deg"), metric(clips[0], "mean_direction_error_deg"), 1e-6) << c.name;
+  // --source-up replaces the guess: the Z-up clip read as Y up lies on its back.
+  const std::string lying = dir / "lying.h5";
+  const std::vector<std::string> args = {"retarget", dir / "z_up_mm.csv", "-o", lying, "--source-skeleton", topology,
+                                         "--target-skeleton", target_path, "--source-up", "y"};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(lying);
+  ASSERT_TRUE(reader.ok());
+  Result<io::ClipRecord> clip = reader->read_clip("z_up_mm");
+  ASSERT_TRUE(clip.ok());
+  EXPECT_LT(std::abs(at(*clip, 0, head).y() - at(*clip, 0, hips).y()), 0.1 * height);
+}
+
+// Kinect v2's joint order (NTU RGB+D's columns) lists Neck before its parent SpineShoulder:
+// the topology is taken in that order, and the clip retargets exactly as the same data in
+// parents-first order does.
+TEST(CliPositions, AKinectOrderTopologyReadsItsColumnsInThatOrder) {
+  TempDir dir;
+  const std::string kinect = source_path("configs/skeletons/kinect_v2_25.toml");
+  Result<io::PositionsTopology> topology = io::load_positions_topology(kinect);
+  ASSERT_TRUE(topology.ok()) << topology.status().to_string();
+  ASSERT_EQ(topology->file_order.size(), 25u);  // not parents first
+  Result<Skeleton> body = build_skeleton(topology->skeleton);
+  ASSERT_TRUE(body.ok());
+  const int joints = body->num_joints();
+  Motion motion = make_humanoid_motion(*body, 5, 8);
+  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);
+  for (JointIndex j = 0; j < joints; ++j) motion.rotation(0, j) = Quat::Identity();
+  const Poses poses = compute_poses(*body, motion);
+
+  // The file's column c is the joint the topology file lists c-th.
+  std::vector<size_t> file_columns(static_cast<size_t>(joints));
+  for (size_t k = 0; k < file_columns.size(); ++k) file_columns[topology->file_order[k]] = k;
+  write_positions_csv(dir / "kinect.csv", poses, motion.num_frames(), joints, file_columns);
+  // The same data in parents-first order, with that order's topology file.
+  std::vector<size_t> in_order(static_cast<size_t>(joints));
+  for (size_t k = 0; k < in_order.size(); ++k) in_order[k] = k;
+  write_positions_csv(dir / "ordered.csv", poses, motion.num_frames(), joints, in_order);
+  ASSERT_TRUE(io::write_skeleton_file(dir / "ordered.toml", *body).ok());
+
+  const std::string target = data_path("skeletons/mixamo_layout.toml");
+  const auto run = [&](const std::string& csv, const std::string& topo, const std::string& out) {
+    const std::vector<std::string> args = {"retarget", dir / csv, "-o", dir / out, "--source-skeleton", topo,
+                                           "--target-skeleton", target};
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 0) << describe(args, r);
+    EXPECT_EQ(r.err.find("warning:"), std::string::npos) << r.err;
+  };
+  run("kinect.csv", kinect, "kinect.h5");
+  run("ordered.csv", dir / "ordered.toml", "ordered.h5");
+  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "kinect.h5"), b = io::ArchiveReader::open(dir / "ordered.h5");
+  ASSERT_TRUE(a.ok() && b.ok());
+  Result<io::ClipRecord> ca = a->read_clip("kinect"), cb = b->read_clip("ordered");
+  ASSERT_TRUE(ca.ok() && cb.ok());
+  EXPECT_EQ(clip_difference(*ca, *cb), "");
+  EXPECT_LT(metric(*ca, "mean_direction_error_deg"), 10.0);
+}
+
+// A CSV header names its columns: they are matched to the topology by name in any order;
+// a header naming none of them is ignored with a warning; one naming only some is an error.
+TEST(CliPositions, ACsvHeaderMatchesColumnsByName) {
+  TempDir dir;
+  const std::string topology = source_path("configs/skeletons/h36m17.toml");
+  Result<Skeleton> body = io::load_skeleton(topology);
+  ASSERT_TRUE(body.ok()) << body.status().to_string();
+  const int joints = body->num_joints();
+  Motion motion = make_humanoid_motion(*body, 9, 8);
+  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);
+  for (JointIndex j = 0; j < joints; ++j) motion.rotation(0, j) = Quat::Identity();
+  const Poses poses = compute_poses(*body, motion);
+  std::vector<size_t> in_order(static_cast<size_t>(joints)), shuffled(static_cast<size_t>(joints));
+  std::vector<std::string> shuffled_names, other_names;
+  for (size_t k = 0; k < in_order.size(); ++k) {
+    in_order[k] = k;
+    shuffled[k] = (k * 5 + 3) % in_order.size();  // 5 and 17 are coprime: a permutation
+    shuffled_names.push_back(body->joint_name(static_cast<JointIndex>(shuffled[k])));
+    other_names.push_back("p" + std::to_string(k));
+  }
+  write_positions_csv(dir / "plain.csv", poses, motion.num_frames(), joints, in_order);
+  write_positions_csv(dir / "named.csv", poses, motion.num_frames(), joints, shuffled, shuffled_names);
+  write_positions_csv(dir / "unnamed.csv", poses, motion.num_frames(), joints, in_order, other_names);
+  std::vector<std::string> partly = shuffled_names;
+  partly[4] = "Elsewhere";
+  write_positions_csv(dir / "partly.csv", poses, motion.num_frames(), joints, shuffled, partly);
+
+  const std::string target = data_path("skeletons/mixamo_layout.toml");
+  const auto run = [&](const std::string& name) {
+    const std::vector<std::string> args = {"retarget", dir / (name + ".csv"), "-o", dir / (name + ".h5"),
+                                           "--source-skeleton", topology, "--target-skeleton", target};
+    return run_cli(args);
+  };
+  const auto clip = [&](const std::string& name) -> std::optional<io::ClipRecord> {
+    Result<io::ArchiveReader> r = io::ArchiveReader::open(dir / (name + ".h5"));
+    if (!r.ok()) return std::nullopt;
+    Result<io::ClipRecord> c = r->read_clip(name);
+    if (!c.ok()) return std::nullopt;
+    return std::move(*c);
+  };
+  EXPECT_EQ(run("plain").exit_code, 0);
+  const CliResult named = run("named");
+  EXPECT_EQ(named.exit_code, 0) << named.err;
+  EXPECT_EQ(named.err.find("warning:"), std::string::npos) << named.err;
+  const CliResult unnamed = run("unnamed");
+  EXPECT_EQ(unnamed.exit_code, 0) << unnamed.err;
+  EXPECT_NE(unnamed.err.find("warning: the header names none of the topology's joints (first column \"p0\")"),
+            std::string::npos)
+      << unnamed.err;
+  const std::optional<io::ClipRecord> plain = clip("plain"), by_name = clip("named"), positional = clip("unnamed");
+  ASSERT_TRUE(plain && by_name && positional);
+  EXPECT_EQ(clip_difference(*plain, *by_name), "");
+  EXPECT_EQ(clip_difference(*plain, *positional), "");
+
+  const CliResult bad = run("partly");
+  EXPECT_EQ(bad.exit_code, 1) << bad.err;
+  const std::string missing = body->joint_name(static_cast<JointIndex>(shuffled[4]));
+  EXPECT_NE(bad.err.find("joint \"" + missing + "\": the header names 16 of the topology's 17 joints"),
+            std::string::npos)
+      << bad.err;
+}
+
+}  // namespace
+}  // namespace motionmill::test

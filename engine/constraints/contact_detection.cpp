@@ -39,8 +39,30 @@ std::vector<double> relative_heights(const Poses& poses, long long frames, Joint
   return h;
 }
 
-std::vector<double> speeds(const Poses& poses, long long frames, JointIndex r, double fps) {
+// The speed window's half width k: about 1/60 s, widened for noisy keypoints (pose
+// estimates, Kinect) until the noise's share of a resting joint's measured speed is under
+// a third of the threshold, up to 0.1 s. The noise: white noise of std s per axis gives
+// second differences of std sqrt(6) s per axis, whose 3D norm has its first quartile at
+// about 1.10 sqrt(6) s; the first quartile over the clip falls in the contacts, where a
+// clean trajectory's second differences are ~0. The central difference over +-k frames
+// then carries noise of mean norm ~1.6 sqrt(2) s fps / (2k).
+long long speed_half_width(const Poses& poses, long long frames, JointIndex r, double fps, double foot_speed) {
   const long long k = std::max<long long>(1, std::llround(fps / 60.0));
+  if (frames < 8 || !(foot_speed > 0)) return k;
+  std::vector<double> d2(static_cast<size_t>(frames - 2));
+  for (long long f = 1; f + 1 < frames; ++f)
+    d2[static_cast<size_t>(f - 1)] =
+        (poses.position(f + 1, r) - 2.0 * poses.position(f, r) + poses.position(f - 1, r)).norm();
+  const auto quartile = d2.begin() + static_cast<std::ptrdiff_t>(d2.size() / 4);
+  std::nth_element(d2.begin(), quartile, d2.end());
+  const double noise = *quartile / (1.10 * std::sqrt(6.0));
+  const double needed = std::ceil(1.6 * std::sqrt(2.0) * noise * fps / (2.0 * foot_speed / 3.0));
+  const long long cap = std::max(k, std::llround(0.1 * fps));
+  return std::clamp(static_cast<long long>(needed), k, cap);
+}
+
+std::vector<double> speeds(const Poses& poses, long long frames, JointIndex r, double fps, double foot_speed) {
+  const long long k = speed_half_width(poses, frames, r, fps, foot_speed);
   std::vector<double> v(static_cast<size_t>(frames), 0.0);
   for (long long f = 0; f < frames; ++f) {
     const long long a = std::max<long long>(0, f - k), b = std::min(frames - 1, f + k);
@@ -104,7 +126,7 @@ std::vector<Constraint> detect_contacts(const Skeleton& reference, const Poses& 
       const JointIndex r = ref_of(t);
       if (r == kNoParent) continue;
       const std::vector<double> h = relative_heights(poses, frames, r, up);
-      const std::vector<double> v = speeds(poses, frames, r, fps);
+      const std::vector<double> v = speeds(poses, frames, r, fps, foot_speed);
       for (size_t f = 0; f < h.size(); ++f) {
         enter[f] = h[f] < foot_height && v[f] < foot_speed;
         stay[f] = h[f] < 1.5 * foot_height && v[f] < 1.5 * foot_speed;

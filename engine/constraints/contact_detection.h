@@ -6,6 +6,9 @@
 // contact when the reference joint is low and slow:
 //   height  = up . x - (its 5th-percentile height over the clip)   < foot_height
 //   speed   = |x(f + k) - x(f - k)| / (2k / fps), k ~ fps / 60      < foot_speed
+// (k widens, up to 0.1 s, when the joint's track is noisy, as keypoints from pose
+// estimation or a Kinect are: the noise measured from its second differences must add
+// under a third of foot_speed to a resting joint; clean mocap keeps k ~ fps / 60)
 // with hysteresis (a contact ends only when height > 1.5 foot_height or speed >
 // 1.5 foot_speed) and a minimum duration (min_frames). Each contact span gives a plant;
 // every foot joint also gets a floor constraint over the whole clip.

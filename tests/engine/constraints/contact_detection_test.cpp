@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 namespace motionmill {
 namespace {
@@ -28,16 +29,16 @@ TEST(HysteresisSpans, KeepsLongEnoughRunsAndBridgesWithStay) {
   EXPECT_EQ(spans[1], (std::array<long long, 2>{8, 11}));
 }
 
-TEST(DetectContacts, FindsThePlantedPhasesOfASyntheticWalkingFoot) {
-  const Skeleton s = walker();
-  const double fps = 100;
-  const long long frames = 400, period = 100, stance = 60;
-  // Only the left foot joint's track matters: planted for 60 frames, then a 40-frame swing
-  // that lifts it 0.1 and moves it 0.7 forward.
+// Poses in which only the left foot joint (2) moves: planted for `stance` frames of each
+// `period`, then a swing that lifts it 0.1 and moves it 0.7 forward; `noise` adds white
+// noise of that std per axis (keypoints from a pose estimator or a Kinect).
+Poses walking_foot(const Skeleton& s, long long frames, long long period, long long stance, double noise = 0) {
   Poses p;
   p.num_joints = s.num_joints();
   p.positions.assign(static_cast<size_t>(frames * p.num_joints), Vec3(0, 0.5, 0));
   p.global_rotations.assign(p.positions.size(), Quat::Identity());
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> jitter(0.0, noise > 0 ? noise : 1.0);
   for (long long f = 0; f < frames; ++f) {
     const long long cycle = f / period, t = f % period;
     Vec3 x(0.1, 0.1, 0.7 * static_cast<double>(cycle));
@@ -46,17 +47,31 @@ TEST(DetectContacts, FindsThePlantedPhasesOfASyntheticWalkingFoot) {
       x.z() += 0.7 * (0.5 - 0.5 * std::cos(std::numbers::pi * ph));
       x.y() += 0.1 * std::sin(std::numbers::pi * ph);
     }
+    if (noise > 0) x += Vec3(jitter(rng), jitter(rng), jitter(rng));
     p.positions[static_cast<size_t>(f * p.num_joints + 2)] = x;
   }
+  return p;
+}
+
+std::vector<Constraint> plants_of(const std::vector<Constraint>& cs) {
+  std::vector<Constraint> plants;
+  for (const Constraint& c : cs)
+    if (c.type == ConstraintType::kPlant) plants.push_back(c);
+  return plants;
+}
+
+TEST(DetectContacts, FindsThePlantedPhasesOfASyntheticWalkingFoot) {
+  const Skeleton s = walker();
+  const double fps = 100;
+  const long long frames = 400, period = 100, stance = 60;
+  const Poses p = walking_foot(s, frames, period, stance);
   std::vector<JointIndex> identity = {0, 1, 2, 3, 4, 5, 6, 7, 8};
   const std::vector<JointIndex> feet = {2};
   const std::vector<Constraint> cs = detect_contacts(s, p, fps, identity, s, feet, ContactDetectionOptions{});
-  std::vector<Constraint> plants;
   int floors = 0;
   for (const Constraint& c : cs) {
     EXPECT_TRUE(c.detected);
     EXPECT_EQ(c.joints, std::vector<JointIndex>{2});
-    if (c.type == ConstraintType::kPlant) plants.push_back(c);
     if (c.type == ConstraintType::kFloor) {
       ++floors;
       EXPECT_EQ(c.first, 0);
@@ -64,6 +79,7 @@ TEST(DetectContacts, FindsThePlantedPhasesOfASyntheticWalkingFoot) {
     }
   }
   EXPECT_EQ(floors, 1);
+  const std::vector<Constraint> plants = plants_of(cs);
   ASSERT_EQ(plants.size(), 4u);
   for (size_t i = 0; i < plants.size(); ++i) {
     const long long first = static_cast<long long>(i) * period, last = first + stance - 1;
@@ -71,6 +87,26 @@ TEST(DetectContacts, FindsThePlantedPhasesOfASyntheticWalkingFoot) {
     EXPECT_NEAR(static_cast<double>(plants[i].last), static_cast<double>(last), 3.0) << i;
     // Never claims a swing frame where the foot is clearly moving.
     EXPECT_LE(plants[i].last, last + 3);
+  }
+}
+
+// Keypoint noise of 0.6% of the body's height (a centimetre on a person) at 30 fps: the
+// speed window widens with the noise it measures, so each stance is still one plant.
+TEST(DetectContacts, NoisyKeypointsStillGiveOnePlantPerStance) {
+  const Skeleton s = walker();
+  const double fps = 30;
+  const long long frames = 240, period = 30, stance = 18;
+  std::vector<JointIndex> identity = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+  const std::vector<JointIndex> feet = {2};
+  const std::vector<Constraint> clean =
+      plants_of(detect_contacts(s, walking_foot(s, frames, period, stance), fps, identity, s, feet, {}));
+  const std::vector<Constraint> noisy =
+      plants_of(detect_contacts(s, walking_foot(s, frames, period, stance, 0.006), fps, identity, s, feet, {}));
+  ASSERT_EQ(clean.size(), 8u);
+  ASSERT_EQ(noisy.size(), clean.size());
+  for (size_t i = 0; i < clean.size(); ++i) {
+    EXPECT_NEAR(static_cast<double>(noisy[i].first), static_cast<double>(clean[i].first), 3.0) << i;
+    EXPECT_NEAR(static_cast<double>(noisy[i].last), static_cast<double>(clean[i].last), 3.0) << i;
   }
 }
 

@@ -6,7 +6,6 @@
 #include <tbb/task_group.h>
 
 #include "engine/motion/world_turn.h"
-
 #include "io/bvh/bvh_reader.h"
 #include "io/common/text_file.h"
 #include "io/hdf5/sha256.h"
@@ -137,7 +136,8 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
   select_columns(positions->positions, columns);
   // The first frame's bone directions are the neutral pose F_0 (the seed's convention),
   // with each bone's median length; the clip's up axis is guessed from its poses.
-  Result<UprightRecovery> upright = recover_upright(topology, positions->positions, options_.positions_fps, options_.source_up);
+  Result<UprightRecovery> upright =
+      recover_upright(topology, positions->positions, options_.positions_fps, options_.source_up);
   if (!upright.ok()) return std::move(upright).take_status().with_file(task.source);
   RecoveredMotion& recovered = upright->recovered;
   clip.skeleton = std::move(recovered.skeleton);

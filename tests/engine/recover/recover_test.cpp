@@ -117,7 +117,9 @@ TEST(RecoverRotations, MedianLengthsIgnoreANoisyNeutralFrame) {
   const JointIndex hand = *body.find("LeftHand");
   const JointIndex elbow = body.parent(hand);
   ASSERT_TRUE(body.children(hand).empty());
-  x[static_cast<size_t>(hand)] = x[static_cast<size_t>(elbow)] + 1.3 * (x[static_cast<size_t>(hand)] - x[static_cast<size_t>(elbow)]);
+  Vec3& hand_x = x[static_cast<size_t>(hand)];
+  const Vec3& elbow_x = x[static_cast<size_t>(elbow)];
+  hand_x = elbow_x + 1.3 * (hand_x - elbow_x);
   const double length = body.offset(hand).norm();
 
   Result<RecoveredMotion> first_frame = recover_rotations(body.to_desc(), x, clip.fps);

@@ -62,12 +62,13 @@ Status read_path(const TableView& t, std::string_view key, const std::string& di
 
 Status parse_source(const TableView& t, const std::string& directory, const JobLoadOptions& options,
                     SourceSpec& out) {
-  MOTIONMILL_RETURN_IF_ERROR(t.check_keys({"files", "skeleton", "rig", "neutral", "up_axis"}));
+  MOTIONMILL_RETURN_IF_ERROR(t.check_keys({"files", "skeleton", "rig", "neutral", "up_axis", "fps"}));
   MOTIONMILL_RETURN_IF_ERROR(t.get_string_array("files", true, out.patterns, &out.pattern_lines));
   MOTIONMILL_RETURN_IF_ERROR(read_path(t, "skeleton", directory, options, out.skeleton));
   MOTIONMILL_RETURN_IF_ERROR(read_path(t, "rig", directory, options, out.rig));
   MOTIONMILL_RETURN_IF_ERROR(t.get_enum("neutral", {"rest", "first_frame"}, out.neutral));
   MOTIONMILL_RETURN_IF_ERROR(t.get_enum("up_axis", {"auto", "x", "y", "z", "-x", "-y", "-z"}, out.up_axis));
+  MOTIONMILL_RETURN_IF_ERROR(t.get_double("fps", 0.0, true, out.fps));
 
   if (options.require_files && out.patterns.empty()) {
     if (const toml::node* n = t.get("files")) return t.error_at(*n, "files", "no files or patterns given");

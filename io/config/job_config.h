@@ -48,6 +48,7 @@ struct SourceSpec {
   // auto (guessed from each clip's poses) | x | y | z | -x | -y | -z (an up pointing down
   // that axis: the clip is turned a half turn so that it stands)
   std::string up_axis = "auto";
+  double fps = 30.0;  // frame rate of positions files (they carry none); BVH files carry their own
 };
 
 struct TargetSpec {

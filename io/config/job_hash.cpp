@@ -51,8 +51,10 @@ std::string config_hash(const JobSpec& job) {
   file_field(h, "source.skeleton", job.source.skeleton, job.directory);
   file_field(h, "source.rig", job.source.rig, job.directory);
   h.field("source.neutral", job.source.neutral);
-  // Hashed only when set, so that archives of jobs without it keep their hash (resume).
+  // Hashed only when not the default, so that archives of jobs without them keep their
+  // hash (resume).
   if (job.source.up_axis != "auto") h.field("source.up_axis", job.source.up_axis);
+  if (job.source.fps != 30.0) h.number("source.fps", job.source.fps);
 
   file_field(h, "target.bvh", job.target.bvh, job.directory);
   file_field(h, "target.skeleton", job.target.skeleton, job.directory);

@@ -82,6 +82,7 @@ Result<PreparedJob> prepare_job(const JobSpec& job) {
     p.retarget.root.kind = RootMode::Kind::kLegRatio;
   }
   p.retarget.reference_neutral_first_frame = job.source.neutral == "first_frame";
+  out.source.positions_fps = job.source.fps;
   if (job.source.up_axis != "auto") {
     const std::string& a = job.source.up_axis;
     UpAxisGuess up;

@@ -17,6 +17,7 @@ struct RetargetArgs {
   std::string target_bvh, target_rig, target_skeleton, target_rig_map, source_rig, source_skeleton, source_up;
   std::vector<std::string> scale;
   std::string rest_alignment, root_translation;
+  double source_fps = 0;  // 0 = the config's (default 30)
   int threads = 0;
   bool overwrite = false, quiet = false;
   std::string report;
@@ -80,6 +81,7 @@ Result<io::JobSpec> build_job(const RetargetArgs& a) {
   if (!a.source_rig.empty()) job.source.rig = abs(a.source_rig);
   if (!a.source_skeleton.empty()) job.source.skeleton = abs(a.source_skeleton);
   if (!a.source_up.empty()) job.source.up_axis = a.source_up;
+  if (a.source_fps > 0) job.source.fps = a.source_fps;
   if (!a.rest_alignment.empty()) job.retarget.rest_alignment = a.rest_alignment;
   if (!a.root_translation.empty()) job.retarget.root_translation = a.root_translation;
   job.source.files = {abs(a.input)};
@@ -127,6 +129,8 @@ void add_retarget_command(CLI::App& app, ExitCode& exit_code) {
                   "The reference's up axis: auto (default: guessed from the poses) | y | z | x | -y | -z | -x "
                   "(-y: Y down, e.g. a camera frame)")
       ->check(CLI::IsMember({"auto", "x", "y", "z", "-x", "-y", "-z"}));
+  cmd->add_option("--source-fps", a->source_fps, "Frame rate of .npy/.csv positions input (default 30; BVH carries its own)")
+      ->check(CLI::Range(0.001, 1e5));
   cmd->add_option("--rest-alignment", a->rest_alignment, "bone_direction (default) | none")
       ->check(CLI::IsMember({"bone_direction", "none"}));
   cmd->add_option("--root-translation", a->root_translation, "leg_ratio (default) | copy")

@@ -480,7 +480,7 @@ TEST(JobConfig, HashChangesWithResultSettingsOnly) {
   EXPECT_NE(hash_of(""), h0);
 }
 
-TEST(JobConfig, SourceUpAxisIsAutoUnlessGivenAndHashedOnlyWhenGiven) {
+TEST(JobConfig, SourceUpAxisAndFpsHaveDefaultsAndAreHashedOnlyWhenOtherwise) {
   JobFolder f;
   const auto job_with = [&](const std::string& source_line) {
     return load_job(f.job("[source]\nfiles = [\"clips/a.bvh\"]\n" + source_line + "[target.scale]\narms = 1.4\n"));
@@ -493,6 +493,14 @@ TEST(JobConfig, SourceUpAxisIsAutoUnlessGivenAndHashedOnlyWhenGiven) {
   EXPECT_EQ(config_hash(*automatic), config_hash(*plain));  // archives of older jobs still resume
   EXPECT_NE(config_hash(*down), config_hash(*plain));
   EXPECT_NE(config_hash(*down), config_hash(*z));
+  EXPECT_EQ(plain->source.fps, 30.0);
+  Result<JobSpec> fifty = job_with("fps = 50\n"), thirty = job_with("fps = 30.0\n");
+  ASSERT_TRUE(fifty.ok() && thirty.ok()) << fifty.status().to_string();
+  EXPECT_EQ(fifty->source.fps, 50.0);
+  EXPECT_EQ(config_hash(*thirty), config_hash(*plain));
+  EXPECT_NE(config_hash(*fifty), config_hash(*plain));
+  EXPECT_FALSE(job_with("fps = 0\n").ok());
+  EXPECT_FALSE(job_with("fps = -25\n").ok());
   const std::string path = f.job("[source]\nfiles = []\nup_axis = \"down\"\n[target.scale]\n");
   EXPECT_TRUE(failed_at(load_job(path, no_files()).status(), ErrorCode::kConfig, path, 3,
                         "source.up_axis: expected \"auto\", \"x\", \"y\", \"z\", \"-x\", \"-y\" or \"-z\", got \"down\""));

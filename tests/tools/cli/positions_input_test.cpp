@@ -64,7 +64,7 @@ TEST(CliPositions, SmplRetargetThroughTheShippedTopology) {
   }
   const std::string out = dir / "smpl.h5";
   const std::vector<std::string> args = {"retarget", csv, "-o", out, "--source-skeleton", topology,
-                                         "--target-skeleton", data_path("skeletons/mixamo_layout.toml")};
+                                         "--target-skeleton", data_path("skeletons/mixamo_layout.toml"), "--source-fps", "50"};
   const CliResult r = run_cli(args);
   ASSERT_EQ(r.exit_code, 0) << describe(args, r);
   EXPECT_EQ(r.err.find("warning:"), std::string::npos) << r.err;
@@ -73,6 +73,7 @@ TEST(CliPositions, SmplRetargetThroughTheShippedTopology) {
   ASSERT_TRUE(reader.ok());
   Result<io::ClipRecord> clip = reader->read_clip("smpl_clip");
   ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+  EXPECT_EQ(clip->motion.fps, 50.0);  // positions files carry none: --source-fps
   EXPECT_EQ(clip->motion.num_frames(), 12);
   EXPECT_LT(metric(*clip, "max_bone_length_error"), 1e-5);
   EXPECT_LT(metric(*clip, "mean_direction_error_deg"), 10.0);

@@ -1,4 +1,5 @@
-// `motionmill inspect FILE.(bvh|h5|toml)`: what is in a motion file, a skeleton file or an archive.
+// `motionmill inspect FILE.(bvh|npy|csv|h5|toml)`: what is in a motion file, a skeleton file or
+// an archive.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +15,8 @@
 #include "io/config/builtin_rigs.h"
 #include "io/config/skeleton_file.h"
 #include "io/hdf5/archive_summary.h"
+#include "io/library/file_clip_source.h"
+#include "io/library/job_setup.h"
 #include "tools/motionmill/commands.h"
 #include "tools/motionmill/run_support.h"
 
@@ -135,10 +138,59 @@ int inspect_bvh(const std::string& path) {
   return 0;
 }
 
-int inspect(const std::string& path) {
+struct InspectArgs {
+  std::string path, skeleton, up = "auto";
+  double fps = 30.0;
+};
+
+// A positions file as a run reads it (io/library/file_clip_source.h): the columns picked,
+// the up axis guessed, the bones at their median lengths, the neutral pose recovered.
+int inspect_positions(const InspectArgs& a) {
+  if (a.skeleton.empty()) {
+    std::cerr << a.path << ": error: joint positions need their topology: give --skeleton T.toml\n";
+    return 2;
+  }
+  io::JobSpec job;  // the source table only, as `retarget --source-skeleton` fills it
+  job.source.skeleton = a.skeleton;
+  job.source.up_axis = a.up;
+  job.source.fps = a.fps;
+  job.target.has_scale = true;
+  Result<io::PreparedJob> prepared = io::prepare_job(job);
+  if (!prepared.ok()) {
+    print_error(prepared.status());
+    return 2;
+  }
+  Result<io::FileClipSource> source = io::FileClipSource::create({a.path}, prepared->source);
+  if (!source.ok()) {
+    print_error(source.status());
+    return 2;
+  }
+  Result<LoadedClip> clip = source->load(source->tasks().front());
+  if (!clip.ok()) {
+    print_error(clip.status());
+    return 2;
+  }
+  for (const std::string& w : clip->warnings) std::cerr << w << "\n";
+  const Skeleton& s = clip->skeleton;
+  std::printf("%s: joint positions\n", a.path.c_str());
+  std::printf("  joints: %d (topology %s)\n", s.num_joints(), a.skeleton.c_str());
+  std::printf("  frames: %lld at %.6g fps (%s), duration %.3f s\n", clip->motion.num_frames(), clip->motion.fps,
+              a.fps == 30.0 ? "the default: positions files carry none, --fps sets it" : "--fps",
+              static_cast<double>(clip->motion.num_frames()) / clip->motion.fps);
+  std::printf("  up axis: +%c (%s)\n", "xyz"[axis_index(s.up_axis())],
+              a.up == "auto" ? "guessed from the poses; a Y-down clip is turned to stand" : "--up");
+  std::printf("  neutral pose: the first frame's bone directions, each bone at its median length\n");
+  print_body(s);
+  print_hierarchy(s, [](JointIndex) {});
+  return 0;
+}
+
+int inspect(const InspectArgs& a) {
+  const std::string& path = a.path;
   std::string ext = std::filesystem::path(path).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (ext == ".bvh") return inspect_bvh(path);
+  if (ext == ".npy" || ext == ".csv") return inspect_positions(a);
   if (ext == ".toml") return inspect_skeleton_file(path);
   if (ext == ".h5" || ext == ".hdf5" || ext == ".partial") {
     Result<std::string> summary = io::summarize_archive(path);
@@ -149,18 +201,27 @@ int inspect(const std::string& path) {
     std::cout << *summary;
     return 0;
   }
-  std::cerr << path << ": error: unknown file type (expected .bvh, .h5 or a skeleton .toml)\n";
+  std::cerr << path << ": error: unknown file type (expected .bvh, .npy, .csv, .h5 or a skeleton .toml)\n";
   return 2;
 }
 
 }  // namespace
 
 void add_inspect_command(CLI::App& app, ExitCode& exit_code) {
-  auto path = std::make_shared<std::string>();
-  CLI::App* cmd = app.add_subcommand(
-      "inspect", "Show a BVH file's skeleton and motion, a skeleton file's body, or an archive's contents");
-  cmd->add_option("file", *path, "A .bvh, .h5 or skeleton .toml file")->required()->check(CLI::ExistingFile);
-  cmd->callback([path, &exit_code] { exit_code.value = inspect(*path); });
+  auto args = std::make_shared<InspectArgs>();
+  CLI::App* cmd = app.add_subcommand("inspect",
+                                     "Show a BVH or positions file's skeleton and motion, a skeleton file's body, "
+                                     "or an archive's contents");
+  cmd->add_option("file", args->path, "A .bvh, .npy/.csv (with --skeleton), .h5 or skeleton .toml file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--skeleton", args->skeleton, "Topology of a .npy/.csv positions file (as --source-skeleton)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--up", args->up, "Up axis of a positions file (as --source-up): auto | y | z | x | -y | -z | -x")
+      ->check(CLI::IsMember({"auto", "x", "y", "z", "-x", "-y", "-z"}));
+  cmd->add_option("--fps", args->fps, "Frame rate of a positions file (as --source-fps; default 30)")
+      ->check(CLI::Range(0.001, 1e5));
+  cmd->callback([args, &exit_code] { exit_code.value = inspect(*args); });
 }
 
 }  // namespace motionmill::cli

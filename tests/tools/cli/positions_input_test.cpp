@@ -146,6 +146,18 @@ TEST(CliPositions, StandUpWhateverTheirUpAxisAndUnit) {
   }
   for (const io::ClipRecord& c : clips)
     EXPECT_NEAR(metric(c, "mean_direction_error_deg"), metric(clips[0], "mean_direction_error_deg"), 1e-6) << c.name;
+  // inspect reads them as a run does.
+  const std::vector<std::string> look = {"inspect", dir / "z_up_mm.csv", "--skeleton", topology, "--fps", "50"};
+  const CliResult seen = run_cli(look);
+  EXPECT_EQ(seen.exit_code, 0) << describe(look, seen);
+  EXPECT_NE(seen.out.find("frames: 10 at 50 fps"), std::string::npos) << seen.out;
+  EXPECT_NE(seen.out.find("up axis: +z (guessed"), std::string::npos) << seen.out;
+  EXPECT_NE(seen.out.find("canonical keys"), std::string::npos) << seen.out;
+  const CliResult turned = run_cli({"inspect", dir / "y_down_m.csv", "--skeleton", topology});
+  EXPECT_NE(turned.out.find("up axis: +y (guessed"), std::string::npos) << turned.out;
+  const CliResult bare = run_cli({"inspect", dir / "z_up_mm.csv"});
+  EXPECT_EQ(bare.exit_code, 2);
+  EXPECT_NE(bare.err.find("give --skeleton"), std::string::npos) << bare.err;
   // --source-up replaces the guess: the Z-up clip read as Y up lies on its back.
   const std::string lying = dir / "lying.h5";
   const std::vector<std::string> args = {"retarget", dir / "z_up_mm.csv", "-o", lying, "--source-skeleton", topology,

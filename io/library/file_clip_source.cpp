@@ -7,6 +7,7 @@
 
 #include "engine/motion/world_turn.h"
 #include "io/bvh/bvh_reader.h"
+#include "io/bvh/bvh_up_axis.h"
 #include "io/common/text_file.h"
 #include "io/hdf5/sha256.h"
 #include "io/positions/positions.h"
@@ -25,9 +26,20 @@ std::string lower_extension(const std::string& path) {
 // A BVH's up axis is the reader's guess (the legs over posed frames), which keeps only the
 // axis: a BVH is turned only when told (source.up_axis "-y" etc.), since a clip derived
 // from it ([target.scale]) is expected in the file's own frame, and exporters whose rest
-// pose lies keep legs that mislead a sign.
+// pose lies keep legs that mislead a sign. A file whose rest pose and poses both stand on
+// their heads gets a warning that says how to turn it.
 Status orient_bvh_clip(LoadedClip& clip, const std::optional<UpAxisGuess>& forced) {
-  if (!forced) return {};
+  if (!forced) {
+    const UpAxisGuess rest = guess_up_axis(clip.skeleton);
+    if (!rest.confident || rest.sign > 0 || rest.axis != clip.skeleton.up_axis()) return {};
+    const UpAxisGuess posed = guess_clip_up_axis(clip.skeleton, clip.motion);
+    if (!posed.confident || posed.sign > 0 || posed.axis != rest.axis) return {};
+    const char axis = "xyz"[axis_index(rest.axis)];
+    clip.warnings.push_back(clip.task.source + ": warning: the legs point up the +" + std::string(1, axis) +
+                            " axis in the rest pose and the motion: exported upside down? source.up_axis = \"-" +
+                            std::string(1, axis) + "\" (--source-up -" + std::string(1, axis) + ") turns it to stand");
+    return {};
+  }
   const UpAxisGuess up = *forced;
   SkeletonDesc desc = clip.skeleton.to_desc();
   desc.up_axis = up.axis;

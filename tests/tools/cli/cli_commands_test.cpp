@@ -512,7 +512,12 @@ TEST(CliRetarget, AYDownBvhStandsUpWithSourceUp) {
     EXPECT_NEAR(at(*stood, f, *head).y(), at(*original, f, *head).y(), 1e-4 * height) << "frame " << f;
     if (at(*guessed, f, *head).y() < at(*guessed, f, *hips).y()) ++head_down;
   }
-  EXPECT_EQ(head_down, frames);  // not told, the file stays as it was written
+  EXPECT_EQ(head_down, frames);  // not told, the file stays as it was written, with a warning
+  const CliResult warned = run_cli({"retarget", down_bvh, "-o", dir / "warned.h5", "--target-skeleton", target_path});
+  EXPECT_NE(warned.err.find("warning: the legs point up the +y axis in the rest pose and the motion"),
+            std::string::npos)
+      << warned.err;
+  EXPECT_NE(warned.err.find("--source-up -y"), std::string::npos) << warned.err;
   EXPECT_NEAR(metric(*stood, "mean_direction_error_deg"), metric(*original, "mean_direction_error_deg"), 1e-4);
 }
 

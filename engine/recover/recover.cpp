@@ -30,19 +30,61 @@ double extent_of(std::span<const Vec3> pts) {
   return (hi - lo).maxCoeff();
 }
 
-// Median length of the bone ending at `joint` over up to 1025 evenly spaced frames.
-double median_bone_length(std::span<const Vec3> positions, size_t num_joints, long long num_frames, size_t joint,
-                          size_t parent, std::vector<double>& scratch) {
+// Up to 1025 frames evenly spread over the clip (all of a shorter one), in order.
+std::vector<long long> sample_frames(long long num_frames) {
   const long long samples = std::min<long long>(num_frames, 1025);
-  scratch.clear();
-  for (long long s = 0; s < samples; ++s) {
-    const long long f = samples == 1 ? 0 : s * (num_frames - 1) / (samples - 1);
-    const size_t base = static_cast<size_t>(f) * num_joints;
-    scratch.push_back((positions[base + joint] - positions[base + parent]).norm());
+  std::vector<long long> out(static_cast<size_t>(std::max<long long>(samples, 0)));
+  for (long long s = 0; s < samples; ++s) out[static_cast<size_t>(s)] = samples == 1 ? 0 : s * (num_frames - 1) / (samples - 1);
+  return out;
+}
+
+double bone_length(std::span<const Vec3> positions, size_t num_joints, long long frame, size_t joint, size_t parent) {
+  const size_t base = static_cast<size_t>(frame) * num_joints;
+  return (positions[base + joint] - positions[base + parent]).norm();
+}
+
+// Median length over the sampled frames of every bone (0 for the root).
+std::vector<double> median_bone_lengths(const Skeleton& topo, std::span<const Vec3> positions, long long num_frames) {
+  const auto num_joints = static_cast<size_t>(topo.num_joints());
+  const std::vector<long long> frames = sample_frames(num_frames);
+  std::vector<double> medians(num_joints, 0.0), lengths(frames.size());
+  for (JointIndex j = 1; j < topo.num_joints(); ++j) {
+    for (size_t s = 0; s < frames.size(); ++s)
+      lengths[s] = bone_length(positions, num_joints, frames[s], static_cast<size_t>(j),
+                               static_cast<size_t>(topo.parent(j)));
+    const auto mid = lengths.begin() + static_cast<std::ptrdiff_t>(lengths.size() / 2);
+    std::nth_element(lengths.begin(), mid, lengths.end());
+    medians[static_cast<size_t>(j)] = *mid;
   }
-  const auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
-  std::nth_element(scratch.begin(), mid, scratch.end());
-  return *mid;
+  return medians;
+}
+
+// The neutral frame of RecoverOptions::typical_neutral_frame: 0 unless one of its bones is
+// more than 10% off its median length, else the sampled frame whose worst bone is closest.
+long long typical_frame(const Skeleton& topo, std::span<const Vec3> positions, long long num_frames,
+                        std::span<const double> medians) {
+  const auto num_joints = static_cast<size_t>(topo.num_joints());
+  const auto worst_deviation = [&](long long f) {
+    double worst = 0.0;
+    for (JointIndex j = 1; j < topo.num_joints(); ++j) {
+      const double m = medians[static_cast<size_t>(j)];
+      if (m <= 0.0) continue;
+      const double len = bone_length(positions, num_joints, f, static_cast<size_t>(j), static_cast<size_t>(topo.parent(j)));
+      worst = std::max(worst, std::abs(len - m) / m);
+    }
+    return worst;
+  };
+  double best_deviation = worst_deviation(0);
+  if (best_deviation <= 0.1) return 0;
+  long long best = 0;
+  for (long long f : sample_frames(num_frames)) {
+    const double d = worst_deviation(f);
+    if (d < best_deviation) {
+      best_deviation = d;
+      best = f;
+    }
+  }
+  return best;
 }
 
 // The topology's end sites (tips a keypoint set lacks: toes below an ankle, the top of a
@@ -124,24 +166,30 @@ Result<RecoveredMotion> recover_rotations(const SkeletonDesc& topology, std::spa
 
   // Validate the topology first (names, parent order); offsets are replaced below.
   MOTIONMILL_ASSIGN_OR_RETURN(Skeleton topo, build_skeleton(topology));
-  std::span<const Vec3> neutral = options.neutral_positions;
-  if (neutral.empty() && num_frames > 0) neutral = positions.first(num_joints);
-
   RecoveredMotion out;
+  std::vector<double> medians;
+  if ((options.median_lengths || options.typical_neutral_frame) && num_frames > 0)
+    medians = median_bone_lengths(topo, positions, num_frames);
+  std::span<const Vec3> neutral = options.neutral_positions;
+  if (!neutral.empty()) out.neutral_frame = -1;
+  if (neutral.empty() && num_frames > 0) {
+    out.neutral_frame = options.typical_neutral_frame ? typical_frame(topo, positions, num_frames, medians) : 0;
+    neutral = positions.subspan(static_cast<size_t>(out.neutral_frame) * num_joints, num_joints);
+  }
+
   std::vector<Vec3> offsets(topo.offsets().begin(), topo.offsets().end());
   std::vector<double> rest_length(num_joints, 0.0);
   std::vector<std::uint8_t> coincident(num_joints, 0);
   if (!neutral.empty()) {
     const double tol = 1e-9 * extent_of(neutral);
     offsets[0] = neutral[0];
-    std::vector<double> scratch;
     for (JointIndex j = 1; j < topo.num_joints(); ++j) {
       const auto ju = static_cast<size_t>(j);
       const auto pu = static_cast<size_t>(topo.parent(j));
       offsets[ju] = neutral[ju] - neutral[pu];
       rest_length[ju] = offsets[ju].norm();
       if (options.median_lengths && num_frames > 0 && rest_length[ju] > tol) {
-        const double median = median_bone_length(positions, num_joints, num_frames, ju, pu, scratch);
+        const double median = medians[ju];
         if (median > tol && std::abs(median - rest_length[ju]) > 1e-12 * rest_length[ju]) {
           offsets[ju] *= median / rest_length[ju];
           rest_length[ju] = median;
@@ -152,7 +200,7 @@ Result<RecoveredMotion> recover_rotations(const SkeletonDesc& topology, std::spa
           return fail(ErrorCode::kBadStructure,
                       "zero-length neutral bone: joints \"" + topo.joint_name(topo.parent(j)) + "\" and \"" +
                           topo.joint_name(j) + "\" are at one point in the neutral pose",
-                      options.neutral_positions.empty() ? 0 : -1, topo.joint_name(j));
+                      out.neutral_frame, topo.joint_name(j));
         coincident[ju] = 1;
       }
     }

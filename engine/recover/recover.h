@@ -46,6 +46,11 @@ struct RecoverOptions {
   // and one noisy neutral frame would otherwise set every bone's length for the whole
   // clip (and with them the leg length that scales the root). Rigid input is unchanged.
   bool median_lengths = false;
+  // Without neutral_positions: the neutral is frame 0 unless one of its bones is more than
+  // 10% off its median length (a glitched first frame: a keypoint missing as (0, 0, 0), a
+  // tracker still locking on), then the frame (of up to 1025 spread ones) whose worst bone
+  // is closest to its median.
+  bool typical_neutral_frame = false;
 };
 
 struct RecoveredMotion {
@@ -55,6 +60,7 @@ struct RecoveredMotion {
   // neutral length, or the median with median_lengths); 0 for the root and for
   // zero-length neutral bones.
   std::vector<double> bone_length_variation;
+  long long neutral_frame = 0;  // the frame that is the neutral pose (-1: neutral_positions)
 };
 
 Result<RecoveredMotion> recover_rotations(const SkeletonDesc& topology, std::span<const Vec3> positions,

@@ -147,11 +147,15 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
                                                task.source, clip.warnings));
   select_columns(positions->positions, columns);
   // The first frame's bone directions are the neutral pose F_0 (the seed's convention),
-  // with each bone's median length; the clip's up axis is guessed from its poses.
+  // unless its bones are off their lengths (then the most typical frame's), with each
+  // bone's median length; the clip's up axis is guessed from its poses.
   Result<UprightRecovery> upright =
       recover_upright(topology, positions->positions, options_.positions_fps, options_.source_up);
   if (!upright.ok()) return std::move(upright).take_status().with_file(task.source);
   RecoveredMotion& recovered = upright->recovered;
+  if (recovered.neutral_frame > 0)
+    clip.warnings.push_back(task.source + ": warning: frame 0 has a bone more than 10% off its median length; frame " +
+                            std::to_string(recovered.neutral_frame) + " is the neutral pose");
   clip.skeleton = std::move(recovered.skeleton);
   clip.motion = std::move(recovered.motion);
   double worst = 0;

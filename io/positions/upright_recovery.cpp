@@ -9,6 +9,7 @@ Result<UprightRecovery> recover_upright(const SkeletonDesc& topology, std::vecto
                                        const std::optional<UpAxisGuess>& forced) {
   RecoverOptions options;
   options.median_lengths = true;
+  options.typical_neutral_frame = true;
   UprightRecovery out;
   if (forced) {
     out.up = *forced;

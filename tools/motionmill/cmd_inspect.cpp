@@ -179,7 +179,8 @@ int inspect_positions(const InspectArgs& a) {
               static_cast<double>(clip->motion.num_frames()) / clip->motion.fps);
   std::printf("  up axis: +%c (%s)\n", "xyz"[axis_index(s.up_axis())],
               a.up == "auto" ? "guessed from the poses; a Y-down clip is turned to stand" : "--up");
-  std::printf("  neutral pose: the first frame's bone directions, each bone at its median length\n");
+  std::printf("  neutral pose: frame 0's bone directions (another frame's if a warning says so), each bone at its "
+              "median length\n");
   print_body(s);
   print_hierarchy(s, [](JointIndex) {});
   return 0;

@@ -140,6 +140,36 @@ TEST(RecoverRotations, MedianLengthsIgnoreANoisyNeutralFrame) {
   EXPECT_NEAR(median->bone_length_variation[static_cast<size_t>(hand)], 0.3, 1e-9);
 }
 
+TEST(RecoverRotations, TypicalNeutralFrameSkipsAGlitchedFirstFrame) {
+  const Skeleton body = make_humanoid();
+  const Motion clip = make_humanoid_motion(body, 8, 25);
+  std::vector<Vec3> x = positions_of(body, clip);
+  RecoverOptions options;
+  options.typical_neutral_frame = true;
+  Result<RecoveredMotion> clean = recover_rotations(body.to_desc(), x, clip.fps, options);
+  ASSERT_TRUE(clean.ok());
+  EXPECT_EQ(clean->neutral_frame, 0);  // a sound first frame stays the neutral
+
+  // A keypoint missing in frame 0, written as (0, 0, 0).
+  const JointIndex elbow = *body.find("RightLowerArm");
+  x[static_cast<size_t>(elbow)] = Vec3::Zero();
+  Result<RecoveredMotion> first = recover_rotations(body.to_desc(), x, clip.fps);
+  ASSERT_TRUE(first.ok());
+  EXPECT_EQ(first->neutral_frame, 0);
+  EXPECT_GT(std::abs(first->skeleton.offset(elbow).norm() - body.offset(elbow).norm()), 0.1);
+  Result<RecoveredMotion> typical = recover_rotations(body.to_desc(), x, clip.fps, options);
+  ASSERT_TRUE(typical.ok());
+  EXPECT_GT(typical->neutral_frame, 0);
+  for (JointIndex j = 1; j < body.num_joints(); ++j)
+    EXPECT_NEAR(typical->skeleton.offset(j).norm(), body.offset(j).norm(), 1e-12) << body.joint_name(j);
+  const size_t nj = static_cast<size_t>(body.num_joints());
+  const std::vector<Vec3> y = positions_of(typical->skeleton, typical->motion);
+  EXPECT_LE(max_distance(std::span<const Vec3>(y).subspan(nj), std::span<const Vec3>(x).subspan(nj)),
+            1e-6 * skeleton_height(body));
+  for (JointIndex j = 0; j < body.num_joints(); ++j)
+    EXPECT_TRUE(test::quat_near(typical->motion.rotation(typical->neutral_frame, j), Quat::Identity(), 1e-12));
+}
+
 TEST(RecoverRotations, EndSitesFollowTheirBoneIntoAnotherUnitAndUpAxis) {
   // The topology: a Y-up leg in metres whose ankle tip is 5 cm down and 10 cm forward.
   SkeletonDesc desc;

@@ -278,5 +278,58 @@ TEST(CliPositions, ACsvHeaderMatchesColumnsByName) {
       << bad.err;
 }
 
+// A keypoint missing from the first frame, written as (0, 0, 0) as trackers do: that frame
+// is not made the neutral pose (a warning names the one that is). A missing hip made the
+// neutral would turn the fitted pelvis, and with it the target's, in every frame; here
+// every other frame's pelvis is the sound clip's. (Positions may differ by a few percent:
+// the leg length that scales the root is measured on the neutral pose, another frame here.)
+TEST(CliPositions, AGlitchedFirstFrameIsNotTheNeutral) {
+  TempDir dir;
+  const std::string topology = source_path("configs/skeletons/h36m17.toml");
+  Result<Skeleton> body = io::load_skeleton(topology);
+  ASSERT_TRUE(body.ok()) << body.status().to_string();
+  const int joints = body->num_joints();
+  Motion motion = make_humanoid_motion(*body, 4, 12);
+  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);
+  for (JointIndex j = 0; j < joints; ++j) motion.rotation(0, j) = Quat::Identity();
+  Poses poses = compute_poses(*body, motion);
+  std::vector<size_t> in_order(static_cast<size_t>(joints));
+  for (size_t k = 0; k < in_order.size(); ++k) in_order[k] = k;
+  write_positions_csv(dir / "sound.csv", poses, motion.num_frames(), joints, in_order);
+  const JointIndex hip = *body->find("LHip");
+  poses.positions[static_cast<size_t>(hip)] = Vec3::Zero();  // frame 0
+  write_positions_csv(dir / "glitched.csv", poses, motion.num_frames(), joints, in_order);
+
+  const std::string target_path = data_path("skeletons/mixamo_layout.toml");
+  Result<Skeleton> target = io::load_skeleton(target_path);
+  ASSERT_TRUE(target.ok());
+  const auto run = [&](const std::string& name) {
+    return run_cli({"retarget", dir / (name + ".csv"), "-o", dir / (name + ".h5"), "--source-skeleton", topology,
+                    "--target-skeleton", target_path});
+  };
+  EXPECT_EQ(run("sound").exit_code, 0);
+  const CliResult glitched = run("glitched");
+  EXPECT_EQ(glitched.exit_code, 0) << glitched.err;
+  EXPECT_NE(glitched.err.find("warning: frame 0 has a bone more than 10% off its median length; frame "),
+            std::string::npos)
+      << glitched.err;
+  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "sound.h5"), b = io::ArchiveReader::open(dir / "glitched.h5");
+  ASSERT_TRUE(a.ok() && b.ok());
+  Result<io::ClipRecord> sound = a->read_clip("sound"), other = b->read_clip("glitched");
+  ASSERT_TRUE(sound.ok() && other.ok());
+  const auto nt = static_cast<size_t>(target->num_joints());
+  const JointIndex hips = *target->find("mixamorig:Hips");
+  for (const char* name : {"mixamorig:LeftUpLeg", "mixamorig:RightUpLeg", "mixamorig:Spine"}) {
+    const JointIndex j = *target->find(name);
+    for (long long f = 1; f < motion.num_frames(); ++f) {
+      const size_t o = static_cast<size_t>(f) * nt;
+      const Vec3 u = sound->positions[o + static_cast<size_t>(j)] - sound->positions[o + static_cast<size_t>(hips)];
+      const Vec3 v = other->positions[o + static_cast<size_t>(j)] - other->positions[o + static_cast<size_t>(hips)];
+      EXPECT_LT(std::atan2(u.cross(v).norm(), u.dot(v)), 0.5 * M_PI / 180) << name << " frame " << f;
+    }
+  }
+  EXPECT_LT(metric(*other, "max_bone_length_error"), 1e-5);
+}
+
 }  // namespace
 }  // namespace motionmill::test

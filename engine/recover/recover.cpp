@@ -59,8 +59,10 @@ std::vector<double> median_bone_lengths(const Skeleton& topo, std::span<const Ve
   return medians;
 }
 
-// The neutral frame of RecoverOptions::typical_neutral_frame: 0 unless one of its bones is
-// more than 10% off its median length, else the sampled frame whose worst bone is closest.
+// The neutral frame of RecoverOptions::typical_neutral_frame: 0 unless its worst bone is
+// more than 10% off its median length and three times as far off as a sampled frame's
+// worst bone typically is (noisy keypoints are off in every frame), else the sampled frame
+// whose worst bone is closest.
 long long typical_frame(const Skeleton& topo, std::span<const Vec3> positions, long long num_frames,
                         std::span<const double> medians) {
   const auto num_joints = static_cast<size_t>(topo.num_joints());
@@ -74,17 +76,17 @@ long long typical_frame(const Skeleton& topo, std::span<const Vec3> positions, l
     }
     return worst;
   };
-  double best_deviation = worst_deviation(0);
-  if (best_deviation <= 0.1) return 0;
-  long long best = 0;
-  for (long long f : sample_frames(num_frames)) {
-    const double d = worst_deviation(f);
-    if (d < best_deviation) {
-      best_deviation = d;
-      best = f;
-    }
-  }
-  return best;
+  const double first = worst_deviation(0);
+  if (first <= 0.1) return 0;
+  const std::vector<long long> frames = sample_frames(num_frames);
+  std::vector<double> deviations(frames.size());
+  for (size_t s = 0; s < frames.size(); ++s) deviations[s] = worst_deviation(frames[s]);
+  const auto best = std::min_element(deviations.begin(), deviations.end());
+  const long long best_frame = frames[static_cast<size_t>(best - deviations.begin())];
+  std::vector<double> sorted = deviations;
+  const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
+  std::nth_element(sorted.begin(), mid, sorted.end());
+  return first > 3.0 * *mid && *best < first ? best_frame : 0;
 }
 
 // The topology's end sites (tips a keypoint set lacks: toes below an ankle, the top of a

@@ -46,10 +46,10 @@ struct RecoverOptions {
   // and one noisy neutral frame would otherwise set every bone's length for the whole
   // clip (and with them the leg length that scales the root). Rigid input is unchanged.
   bool median_lengths = false;
-  // Without neutral_positions: the neutral is frame 0 unless one of its bones is more than
-  // 10% off its median length (a glitched first frame: a keypoint missing as (0, 0, 0), a
-  // tracker still locking on), then the frame (of up to 1025 spread ones) whose worst bone
-  // is closest to its median.
+  // Without neutral_positions: the neutral is frame 0 unless its worst bone is more than
+  // 10% off its median length and three times as far off as a frame's worst bone typically
+  // is (a glitched first frame: a keypoint missing as (0, 0, 0), a tracker still locking
+  // on), then the frame (of up to 1025 spread ones) whose worst bone is closest to its median.
   bool typical_neutral_frame = false;
 };
 

@@ -310,7 +310,7 @@ TEST(CliPositions, AGlitchedFirstFrameIsNotTheNeutral) {
   EXPECT_EQ(run("sound").exit_code, 0);
   const CliResult glitched = run("glitched");
   EXPECT_EQ(glitched.exit_code, 0) << glitched.err;
-  EXPECT_NE(glitched.err.find("warning: frame 0 has a bone more than 10% off its median length; frame "),
+  EXPECT_NE(glitched.err.find("warning: frame 0 has a bone far off its median length (a glitch?); frame "),
             std::string::npos)
       << glitched.err;
   Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "sound.h5"), b = io::ArchiveReader::open(dir / "glitched.h5");

@@ -133,6 +133,9 @@ Result<PositionsData> parse_csv(std::string_view text, const std::string& path) 
         }
         if (!std::isfinite(d))
           return csv_error(path, line_no, f.column, "expected a finite number, got " + excerpt(f.text));
+        if (std::abs(d) > kMaxAbsPosition)
+          return csv_error(path, line_no, f.column,
+                           "value " + excerpt(f.text) + " is out of range (|value| > 1e+09 file units)");
         v[a] = d;
       }
       out.positions.push_back(v);

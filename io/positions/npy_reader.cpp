@@ -207,6 +207,11 @@ Result<PositionsData> parse_npy(std::string_view bytes, const std::string& path)
         return npy_error(path, "joint " + std::to_string(i % joints) + " " + kAxis[a] + " is " +
                                    (std::isnan(v) ? "NaN" : "Inf") + ": expected a finite number", frame);
       }
+      if (std::abs(v) > kMaxAbsPosition) {
+        const long long frame = static_cast<long long>(i / joints);
+        return npy_error(path, "joint " + std::to_string(i % joints) + " " + kAxis[a] + " is " + std::to_string(v) +
+                                   ": out of range (|value| > 1e+09 file units)", frame);
+      }
       out.positions[i][a] = v;
     }
   }

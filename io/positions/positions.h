@@ -17,7 +17,8 @@
 // not a multiple of 3, a header whose columns are not named that way, no data rows.
 //
 // Both: NaN and Inf are rejected naming the frame and joint (npy) or line and column
-// (csv). Positions are in the file's own units. Thread-safety: pure functions.
+// (csv), and so are values beyond kMaxAbsPosition. Positions are in the file's own units.
+// Thread-safety: pure functions.
 
 #include <string>
 #include <vector>
@@ -26,6 +27,10 @@
 #include "engine/core/types.h"
 
 namespace motionmill::io {
+
+// The BVH reader's bound on translations (BvhReadOptions::max_abs_translation): beyond it,
+// bone vectors lose their digits or overflow (a 1e222 coordinate gave NaN rotations).
+inline constexpr double kMaxAbsPosition = 1e9;
 
 struct PositionsData {
   long long num_frames = 0;

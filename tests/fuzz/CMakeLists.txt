@@ -6,11 +6,12 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "MOTIONMILL_BUILD_FUZZ needs clang (libFuzzer); CMAKE_CXX_COMPILER is ${CMAKE_CXX_COMPILER_ID}")
 endif()
 set(motionmill_fuzz_flags -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g -O1)
-# Only what the BVH reader and writer use is compiled, instrumented (coverage + sanitizers
-# inside the parser): the engine modules below and io/bvh, io/common. With the whole engine
-# and io libraries the CI fuzz build took 154 s instead of ~33 s.
+# Only what the BVH and positions readers use is compiled, instrumented (coverage +
+# sanitizers inside the parsers): the engine modules below and io/bvh, io/positions,
+# io/common. With the whole engine and io libraries the CI fuzz build took 154 s instead of ~33 s.
 set(fuzz_sources "")
-foreach(dir engine/core engine/math engine/skeleton engine/motion engine/kinematics io/bvh io/common)
+foreach(dir engine/core engine/math engine/skeleton engine/motion engine/kinematics engine/recover io/bvh
+        io/positions io/common)
   file(GLOB dir_sources CONFIGURE_DEPENDS ${MOTIONMILL_SOURCE_ROOT}/${dir}/*.cpp
        ${MOTIONMILL_SOURCE_ROOT}/${dir}/detail/*.cpp)
   list(APPEND fuzz_sources ${dir_sources})
@@ -24,6 +25,12 @@ add_executable(bvh_fuzz bvh_fuzz.cpp)
 target_compile_options(bvh_fuzz PRIVATE ${motionmill_fuzz_flags})
 target_link_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(bvh_fuzz PRIVATE motionmill_bvh_fuzzlib motionmill_warnings)
+
+# Positions files read as a run reads them (columns, parents-first topology, recovery).
+add_executable(positions_fuzz positions_fuzz.cpp)
+target_compile_options(positions_fuzz PRIVATE ${motionmill_fuzz_flags})
+target_link_options(positions_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(positions_fuzz PRIVATE motionmill_bvh_fuzzlib motionmill_warnings)
 
 # Level 1's deflate encoder alone (io/hdf5/fast_deflate.cpp), checked against zlib inflate;
 # libdeflate gives it Adler-32 (LIBDEFLATE_* as io/CMakeLists.txt found them).

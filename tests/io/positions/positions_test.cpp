@@ -136,6 +136,12 @@ TEST(Positions, NpyRejectsNanAndInfNamingFrameAndJoint) {
   vf[4] = std::numeric_limits<float>::infinity();  // frame 0, joint 1, y
   const std::string inf = dir.write("inf.npy", npy_bytes("<f4", "(1, 12)", raw(vf)));
   EXPECT_TRUE(failed_at(read_npy(inf).status(), ErrorCode::kParse, inf, 0, "frame 0: joint 1 y is Inf"));
+  // Finite but beyond any body: bone vectors of such values overflow (found by positions_fuzz).
+  v = ramp(3 * 4 * 3);
+  v[(1 * 4 + 3) * 3 + 1] = -1.6e222;  // frame 1, joint 3, y
+  const std::string huge = dir.write("huge.npy", npy_bytes("<f8", "(3, 4, 3)", raw(v)));
+  EXPECT_TRUE(failed_at(read_npy(huge).status(), ErrorCode::kParse, huge, 0, "frame 1: joint 3 y is "));
+  EXPECT_NE(read_npy(huge).status().message().find("out of range (|value| > 1e+09 file units)"), std::string::npos);
 }
 
 TEST(Positions, CsvHeaderVariantsNameTheJoints) {
@@ -177,6 +183,7 @@ TEST(Positions, CsvErrorsNameLineAndColumn) {
       {"1,2,3\n4,nan,6\n", 2, 3, "expected a finite number, got \"nan\""},
       {"1,2,3\n4,5,-inf\n", 2, 5, "expected a finite number, got \"-inf\""},
       {"1,2,3\n4,5,1e999\n", 2, 5, "number out of range: \"1e999\""},
+      {"1,2,3\n4,-1e222,6\n", 2, 3, "value \"-1e222\" is out of range (|value| > 1e+09 file units)"},
       {"Hips_x,Hips_y\n", 1, 1, "header has 2 columns, expected a multiple of 3"},
       {"Hips_x,Hips_z,Hips_y\n1,2,3\n", 1, 8, "header column \"Hips_z\": expected \"Hips_y\""},
       {"Hips_x,Head_y,Head_z\n1,2,3\n", 1, 8, "header column \"Head_y\": expected \"Hips_y\""},

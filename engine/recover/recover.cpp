@@ -34,7 +34,8 @@ double extent_of(std::span<const Vec3> pts) {
 std::vector<long long> sample_frames(long long num_frames) {
   const long long samples = std::min<long long>(num_frames, 1025);
   std::vector<long long> out(static_cast<size_t>(std::max<long long>(samples, 0)));
-  for (long long s = 0; s < samples; ++s) out[static_cast<size_t>(s)] = samples == 1 ? 0 : s * (num_frames - 1) / (samples - 1);
+  for (long long s = 0; s < samples; ++s)
+    out[static_cast<size_t>(s)] = samples == 1 ? 0 : s * (num_frames - 1) / (samples - 1);
   return out;
 }
 
@@ -71,7 +72,8 @@ long long typical_frame(const Skeleton& topo, std::span<const Vec3> positions, l
     for (JointIndex j = 1; j < topo.num_joints(); ++j) {
       const double m = medians[static_cast<size_t>(j)];
       if (m <= 0.0) continue;
-      const double len = bone_length(positions, num_joints, f, static_cast<size_t>(j), static_cast<size_t>(topo.parent(j)));
+      const double len =
+          bone_length(positions, num_joints, f, static_cast<size_t>(j), static_cast<size_t>(topo.parent(j)));
       worst = std::max(worst, std::abs(len - m) / m);
     }
     return worst;

@@ -154,8 +154,8 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
   if (!upright.ok()) return std::move(upright).take_status().with_file(task.source);
   RecoveredMotion& recovered = upright->recovered;
   if (recovered.neutral_frame > 0)
-    clip.warnings.push_back(task.source + ": warning: frame 0 has a bone far off its median length (a glitch?); frame " +
-                            std::to_string(recovered.neutral_frame) + " is the neutral pose");
+    clip.warnings.push_back(task.source + ": warning: frame 0 has a bone far off its median length (a glitch?); " +
+                            "frame " + std::to_string(recovered.neutral_frame) + " is the neutral pose");
   clip.skeleton = std::move(recovered.skeleton);
   clip.motion = std::move(recovered.motion);
   double worst = 0;

@@ -64,7 +64,8 @@ TEST(CliPositions, SmplRetargetThroughTheShippedTopology) {
   }
   const std::string out = dir / "smpl.h5";
   const std::vector<std::string> args = {"retarget", csv, "-o", out, "--source-skeleton", topology,
-                                         "--target-skeleton", data_path("skeletons/mixamo_layout.toml"), "--source-fps", "50"};
+                                         "--target-skeleton", data_path("skeletons/mixamo_layout.toml"),
+                                         "--source-fps", "50"};
   const CliResult r = run_cli(args);
   ASSERT_EQ(r.exit_code, 0) << describe(args, r);
   EXPECT_EQ(r.err.find("warning:"), std::string::npos) << r.err;
@@ -208,7 +209,8 @@ TEST(CliPositions, AKinectOrderTopologyReadsItsColumnsInThatOrder) {
   };
   run("kinect.csv", kinect, "kinect.h5");
   run("ordered.csv", dir / "ordered.toml", "ordered.h5");
-  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "kinect.h5"), b = io::ArchiveReader::open(dir / "ordered.h5");
+  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "kinect.h5");
+  Result<io::ArchiveReader> b = io::ArchiveReader::open(dir / "ordered.h5");
   ASSERT_TRUE(a.ok() && b.ok());
   Result<io::ClipRecord> ca = a->read_clip("kinect"), cb = b->read_clip("ordered");
   ASSERT_TRUE(ca.ok() && cb.ok());
@@ -313,7 +315,8 @@ TEST(CliPositions, AGlitchedFirstFrameIsNotTheNeutral) {
   EXPECT_NE(glitched.err.find("warning: frame 0 has a bone far off its median length (a glitch?); frame "),
             std::string::npos)
       << glitched.err;
-  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "sound.h5"), b = io::ArchiveReader::open(dir / "glitched.h5");
+  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "sound.h5");
+  Result<io::ArchiveReader> b = io::ArchiveReader::open(dir / "glitched.h5");
   ASSERT_TRUE(a.ok() && b.ok());
   Result<io::ClipRecord> sound = a->read_clip("sound"), other = b->read_clip("glitched");
   ASSERT_TRUE(sound.ok() && other.ok());

@@ -206,9 +206,9 @@ std::optional<std::string> sparse_mapping_warning(const Skeleton& target, const 
 RetargetPipeline::RetargetPipeline(PipelineOptions options) : options_(std::move(options)) {}
 
 Result<const RetargetPipeline::PlanEntry*> RetargetPipeline::plan_for(const Skeleton& reference,
-                                                                      const Motion& motion,
+                                                                      const Motion& motion, bool rest_is_a_frame,
                                                                       std::vector<std::string>& notes) const {
-  const bool per_clip = options_.retarget.reference_neutral_first_frame;
+  const bool per_clip = options_.retarget.reference_neutral_first_frame || rest_is_a_frame;
   std::lock_guard<std::mutex> lock(mutex_);
   if (!per_clip) {
     for (const auto& e : plans_) {
@@ -273,8 +273,10 @@ Result<const RetargetPipeline::PlanEntry*> RetargetPipeline::plan_for(const Skel
   }
   if (!mapping->ok()) return std::move(*mapping).take_status();
   if (std::optional<std::string> w = sparse_mapping_warning(*entry->target, **mapping)) notes.push_back(*w);
+  RetargetOptions retarget = options_.retarget;
+  retarget.reference_rest_is_a_frame = rest_is_a_frame;
   MOTIONMILL_ASSIGN_OR_RETURN(entry->plan, build_plan(entry->reference, *entry->target, std::move(*mapping).value(),
-                                                       options_.retarget, &motion));
+                                                       retarget, &motion));
   plans_.push_back(std::move(entry));
   return plans_.back().get();
 }
@@ -292,7 +294,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
   MOTIONMILL_RETURN_IF_ERROR(validate_motion(clip.skeleton, clip.motion));
 
   std::vector<std::string> notes;
-  Result<const PlanEntry*> entry_or = plan_for(clip.skeleton, clip.motion, notes);
+  Result<const PlanEntry*> entry_or = plan_for(clip.skeleton, clip.motion, clip.rest_is_a_frame, notes);
   if (!entry_or.ok()) return fail(std::move(entry_or).take_status());
   for (const std::string& n : notes) out.warnings.push_back(clip.task.source + ": " + n);
   const PlanEntry& entry = **entry_or;

@@ -79,7 +79,9 @@ class RetargetPipeline final : public ClipProcessor {
     RetargetPlan plan;
   };
   // The plan for this reference skeleton; a new plan's notes (rigs inferred) go to `notes`.
-  Result<const PlanEntry*> plan_for(const Skeleton& reference, const Motion& motion,
+  // `rest_is_a_frame`: RetargetOptions::reference_rest_is_a_frame for this clip (its plan
+  // is then its own: the leg ratio is measured over its motion).
+  Result<const PlanEntry*> plan_for(const Skeleton& reference, const Motion& motion, bool rest_is_a_frame,
                                     std::vector<std::string>& notes) const;
 
   PipelineOptions options_;

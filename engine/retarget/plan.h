@@ -57,6 +57,10 @@ struct RetargetOptions {
   // The reference neutral is the first frame of the reference motion (the seed's F_0)
   // instead of its rest pose.
   bool reference_neutral_first_frame = false;
+  // The reference's rest pose is one of its frames (recovered from positions), not a
+  // modelled rest: leg_ratio then measures the reference's legs over its motion, where
+  // they stand, not on that one frame (a clip may start seated).
+  bool reference_rest_is_a_frame = false;
 };
 
 struct RetargetPlan {

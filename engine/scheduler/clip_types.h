@@ -26,6 +26,7 @@ struct LoadedClip {
   std::string length_unit;
   Skeleton skeleton;  // the reference skeleton (from the file, or recovered from positions)
   Motion motion;      // the reference motion
+  bool rest_is_a_frame = false;  // the skeleton's rest pose is a frame of the motion (positions input)
   std::vector<std::string> warnings;
   double seconds_read = 0;
 };

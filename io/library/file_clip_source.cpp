@@ -158,6 +158,7 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
                             "frame " + std::to_string(recovered.neutral_frame) + " is the neutral pose");
   clip.skeleton = std::move(recovered.skeleton);
   clip.motion = std::move(recovered.motion);
+  clip.rest_is_a_frame = true;
   double worst = 0;
   JointIndex worst_joint = 0;
   for (size_t j = 0; j < recovered.bone_length_variation.size(); ++j) {

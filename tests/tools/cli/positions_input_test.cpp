@@ -334,5 +334,55 @@ TEST(CliPositions, AGlitchedFirstFrameIsNotTheNeutral) {
   EXPECT_LT(metric(*other, "max_bone_length_error"), 1e-5);
 }
 
+// A positions clip's rest pose is one of its frames. One that starts seated (thighs
+// level, shins upright) does not stand, and both bodies were measured by their bone
+// chains instead (3% off here: Mixamo's chain counts its foot). The leg ratio is measured
+// over the clip's standing frames: it lands as the same motion started standing does.
+TEST(CliPositions, AClipThatStartsSeatedIsScaledByItsStandingLegs) {
+  TempDir dir;
+  const std::string topology = source_path("configs/skeletons/h36m17.toml");
+  Result<Skeleton> body = io::load_skeleton(topology);
+  ASSERT_TRUE(body.ok()) << body.status().to_string();
+  const int joints = body->num_joints();
+  const long long frames = 30;
+  Motion standing = make_rest_motion(*body, frames, 30.0);
+  for (long long f = 0; f < frames; ++f) standing.root_translations[static_cast<size_t>(f)] += Vec3(0, 0, 0.02 * f);
+  Motion seated = standing;
+  for (const char* side : {"L", "R"}) {
+    seated.rotation(0, *body->find(std::string(side) + "Hip")) = Quat(Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitX()));
+    seated.rotation(0, *body->find(std::string(side) + "Knee")) = Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()));
+  }
+  const double thigh = body->offset(*body->find("LKnee")).norm();
+  seated.root_translations[0].y() -= thigh;  // feet stay on the floor
+  std::vector<size_t> in_order(static_cast<size_t>(joints));
+  for (size_t k = 0; k < in_order.size(); ++k) in_order[k] = k;
+  write_positions_csv(dir / "standing.csv", compute_poses(*body, standing), frames, joints, in_order);
+  write_positions_csv(dir / "seated.csv", compute_poses(*body, seated), frames, joints, in_order);
+
+  const std::string target_path = data_path("skeletons/mixamo_layout.toml");
+  Result<Skeleton> target = io::load_skeleton(target_path);
+  ASSERT_TRUE(target.ok());
+  std::vector<io::ClipRecord> clips;
+  for (const std::string name : {"standing", "seated"}) {
+    const std::vector<std::string> args = {"retarget", dir / (name + ".csv"), "-o", dir / (name + ".h5"),
+                                           "--source-skeleton", topology, "--target-skeleton", target_path};
+    const CliResult r = run_cli(args);
+    ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+    Result<io::ArchiveReader> reader = io::ArchiveReader::open(dir / (name + ".h5"));
+    ASSERT_TRUE(reader.ok());
+    Result<io::ClipRecord> clip = reader->read_clip(name);
+    ASSERT_TRUE(clip.ok());
+    clips.push_back(std::move(*clip));
+  }
+  EXPECT_NEAR(metric(clips[1], "leg_ratio"), metric(clips[0], "leg_ratio"), 0.01 * metric(clips[0], "leg_ratio"));
+  const auto nt = static_cast<size_t>(target->num_joints());
+  const JointIndex hips = *target->find("mixamorig:Hips");
+  const double height = skeleton_height(*target);
+  for (long long f = 1; f < frames; ++f) {
+    const size_t i = static_cast<size_t>(f) * nt + static_cast<size_t>(hips);
+    EXPECT_LE((clips[1].positions[i] - clips[0].positions[i]).norm(), 0.01 * height) << "frame " << f;
+  }
+}
+
 }  // namespace
 }  // namespace motionmill::test

@@ -16,24 +16,30 @@ Status invalid(std::string msg) { return error(ErrorCode::kInvalidArgument, std:
 
 Vec3 up_vector(Axis a) { return Vec3::Unit(axis_index(a)); }
 
-// Leg length of a reference whose rest pose is one of its frames: leg_length (the stance,
-// slant added back) of those of up to 65 frames spread over the clip that stand, the 75th
-// percentile, or none when none stands. Legs straighten in most clips' frames (a stride's
-// stance, standing up from a chair). A neutral that does not stand (a clip that starts
-// seated) sent both bodies to their bone-chain lengths, which count a foot's forward
-// length on some rigs and not on others (3% off for H36M onto Mixamo).
-std::optional<double> posed_leg_length(const Skeleton& reference, const Motion& motion) {
+// Leg length of a reference whose rest pose is one of its frames and does not stand (a
+// clip that starts seated): the pelvis's height above the lowest point in those of up to
+// 65 frames spread over the clip that stand, the 90th percentile (a stride's stance leg is
+// straight; a jump's pointed toes reach lower), or none when no frame stands. Without it
+// both bodies fell back to bone-chain lengths, which count a foot's forward length on some
+// rigs and not on others (3% off for H36M onto Mixamo).
+std::optional<double> standing_height_over_motion(const Skeleton& reference, const Motion& motion) {
   const long long frames = motion.num_frames();
   const long long samples = std::min<long long>(65, frames);
-  std::vector<double> lengths;
+  const auto nj = static_cast<size_t>(reference.num_joints());
+  const Vec3 up = up_vector(reference.up_axis());
+  std::vector<Quat> global(nj);
+  std::vector<Vec3> positions(nj);
+  std::vector<double> heights;
   for (long long s = 0; s < samples; ++s) {
     const long long f = samples == 1 ? 0 : s * (frames - 1) / (samples - 1);
-    Result<Skeleton> posed = posed_skeleton(reference, motion, f);
-    if (posed.ok() && rest_pose_stands(*posed)) lengths.push_back(leg_length(*posed));
+    forward_kinematics_frame(reference, motion.frame_rotations(f), motion.root_translations[static_cast<size_t>(f)],
+                             motion.frame_translations(f), global, positions);
+    const Stance stance = measure_stance(reference, positions, global, up);
+    if (stance.standing && stance.height > 0.0) heights.push_back(stance.height);
   }
-  if (lengths.empty()) return std::nullopt;
-  const auto q = lengths.begin() + static_cast<std::ptrdiff_t>((3 * (lengths.size() - 1)) / 4);
-  std::nth_element(lengths.begin(), q, lengths.end());
+  if (heights.empty()) return std::nullopt;
+  const auto q = heights.begin() + static_cast<std::ptrdiff_t>((9 * (heights.size() - 1)) / 10);
+  std::nth_element(heights.begin(), q, heights.end());
   return *q;
 }
 
@@ -163,14 +169,13 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
     // Each body measured on its own (so that there and back are reciprocal), both the same
     // way: pelvis heights when both rest poses stand, else (a rest pose that lies along +X,
     // as some exporters keep it) the legs' bone lengths.
-    // A reference whose rest is one of its frames is measured over its motion instead.
-    const std::optional<double> posed = options.reference_rest_is_a_frame && reference_motion != nullptr
-                                            ? posed_leg_length(reference, *reference_motion)
+    // A reference whose rest is one of its frames and does not stand is measured where its
+    // motion stands.
+    const bool rest_stands = rest_pose_stands(reference);
+    const std::optional<double> posed = options.reference_rest_is_a_frame && reference_motion != nullptr && !rest_stands
+                                            ? standing_height_over_motion(reference, *reference_motion)
                                             : std::nullopt;
-    const bool reference_stands = options.reference_rest_is_a_frame && reference_motion != nullptr
-                                      ? posed.has_value()
-                                      : rest_pose_stands(reference);
-    const bool heights = reference_stands && rest_pose_stands(target);
+    const bool heights = (rest_stands || posed.has_value()) && rest_pose_stands(target);
     const double ref_leg = !heights ? leg_chain_length(reference) : posed ? *posed : leg_length(reference);
     const double tgt_leg = heights ? leg_length(target) : leg_chain_length(target);
     if (!(ref_leg > 0.0) || !(tgt_leg > 0.0) || !std::isfinite(ref_leg) || !std::isfinite(tgt_leg))

@@ -79,10 +79,8 @@ std::vector<double> speeds(const Poses& poses, long long frames, JointIndex r, d
 // the posed body's extent along up.
 double body_height(const Skeleton& reference, const Poses& poses, long long frames, int up) {
   if (rest_pose_stands(reference)) return skeleton_height(reference);
-  const long long samples = std::min<long long>(65, frames);
   std::vector<double> extents;
-  for (long long s = 0; s < samples; ++s) {
-    const long long f = samples == 1 ? 0 : s * (frames - 1) / (samples - 1);
+  for (const long long f : spread_frames(frames, 65)) {
     double lo = INFINITY, hi = -INFINITY;
     for (JointIndex j = 0; j < poses.num_joints; ++j) {
       lo = std::min(lo, poses.position(f, j)[up]);

@@ -185,19 +185,4 @@ Poses compute_poses(const Skeleton& skeleton, const Motion& motion) {
   return poses;
 }
 
-Result<Skeleton> posed_skeleton(const Skeleton& skeleton, const Motion& motion, long long frame) {
-  const auto nj = static_cast<size_t>(skeleton.num_joints());
-  std::vector<Quat> global(nj);
-  std::vector<Vec3> positions(nj);
-  forward_kinematics_frame(skeleton, motion.frame_rotations(frame), motion.root_translations[static_cast<size_t>(frame)],
-                           motion.frame_translations(frame), global, positions);
-  SkeletonDesc posed = skeleton.to_desc();
-  for (size_t j = 0; j < nj; ++j) {
-    const JointIndex parent = skeleton.parent(static_cast<JointIndex>(j));
-    posed.joints[j].offset = parent == kNoParent ? positions[j] : positions[j] - positions[static_cast<size_t>(parent)];
-    if (const auto& es = skeleton.end_site(static_cast<JointIndex>(j))) posed.joints[j].end_site = global[j] * *es;
-  }
-  return build_skeleton(posed);
-}
-
 }  // namespace motionmill

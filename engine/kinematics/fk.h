@@ -10,7 +10,6 @@
 #include <span>
 #include <vector>
 
-#include "engine/core/result.h"
 #include "engine/core/status.h"
 #include "engine/motion/motion.h"
 #include "engine/skeleton/skeleton.h"
@@ -21,11 +20,6 @@ namespace motionmill {
 void forward_kinematics_frame(const Skeleton& skeleton, std::span<const Quat> local_rotations,
                               const Vec3& root_translation, std::span<const Vec3> local_translations,
                               std::span<Quat> out_global_rotations, std::span<Vec3> out_positions);
-
-// The skeleton whose rest pose is `frame`'s pose: offsets = the posed bone vectors (the
-// root's: its position), end sites turned with their joints. Rest-pose measures
-// (engine/skeleton/measure.h) then apply to any frame. `frame` must be in the motion.
-Result<Skeleton> posed_skeleton(const Skeleton& skeleton, const Motion& motion, long long frame);
 
 // Scalar reference over a frame range. Either output may be empty (not computed).
 // Rejects a range outside the motion and outputs shorter than range.count * J.

@@ -148,4 +148,12 @@ Motion slice_motion(const Motion& m, FrameRange range) {
   return out;
 }
 
+std::vector<long long> spread_frames(long long num_frames, long long max_samples) {
+  const long long samples = std::max<long long>(0, std::min(num_frames, max_samples));
+  std::vector<long long> out(static_cast<size_t>(samples));
+  for (long long s = 0; s < samples; ++s)
+    out[static_cast<size_t>(s)] = samples == 1 ? 0 : s * (num_frames - 1) / (samples - 1);
+  return out;
+}
+
 }  // namespace motionmill

@@ -63,4 +63,8 @@ Status validate_motion(const Skeleton& skeleton, const Motion& motion);
 // Frames [range) as a new motion (for sharding and tests).
 Motion slice_motion(const Motion& motion, FrameRange range);
 
+// Up to `max_samples` frames of a `num_frames` clip, evenly spread from the first to the
+// last, in order (every frame of a shorter clip): the frames clip-wide measures sample.
+std::vector<long long> spread_frames(long long num_frames, long long max_samples);
+
 }  // namespace motionmill

@@ -30,14 +30,8 @@ double extent_of(std::span<const Vec3> pts) {
   return (hi - lo).maxCoeff();
 }
 
-// Up to 1025 frames evenly spread over the clip (all of a shorter one), in order.
-std::vector<long long> sample_frames(long long num_frames) {
-  const long long samples = std::min<long long>(num_frames, 1025);
-  std::vector<long long> out(static_cast<size_t>(std::max<long long>(samples, 0)));
-  for (long long s = 0; s < samples; ++s)
-    out[static_cast<size_t>(s)] = samples == 1 ? 0 : s * (num_frames - 1) / (samples - 1);
-  return out;
-}
+// The frames the clip-wide bone measures sample.
+constexpr long long kSampledFrames = 1025;
 
 double bone_length(std::span<const Vec3> positions, size_t num_joints, long long frame, size_t joint, size_t parent) {
   const size_t base = static_cast<size_t>(frame) * num_joints;
@@ -47,7 +41,7 @@ double bone_length(std::span<const Vec3> positions, size_t num_joints, long long
 // Median length over the sampled frames of every bone (0 for the root).
 std::vector<double> median_bone_lengths(const Skeleton& topo, std::span<const Vec3> positions, long long num_frames) {
   const auto num_joints = static_cast<size_t>(topo.num_joints());
-  const std::vector<long long> frames = sample_frames(num_frames);
+  const std::vector<long long> frames = spread_frames(num_frames, kSampledFrames);
   std::vector<double> medians(num_joints, 0.0), lengths(frames.size());
   for (JointIndex j = 1; j < topo.num_joints(); ++j) {
     for (size_t s = 0; s < frames.size(); ++s)
@@ -80,7 +74,7 @@ long long typical_frame(const Skeleton& topo, std::span<const Vec3> positions, l
   };
   const double first = worst_deviation(0);
   if (first <= 0.1) return 0;
-  const std::vector<long long> frames = sample_frames(num_frames);
+  const std::vector<long long> frames = spread_frames(num_frames, kSampledFrames);
   std::vector<double> deviations(frames.size());
   for (size_t s = 0; s < frames.size(); ++s) deviations[s] = worst_deviation(frames[s]);
   const auto best = std::min_element(deviations.begin(), deviations.end());
@@ -98,7 +92,8 @@ long long typical_frame(const Skeleton& topo, std::span<const Vec3> positions, l
 // minimal rotation from its bone so turned to the neutral bone, and scaled by their length
 // ratio. A tip 5 cm below a Y-up T-pose ankle in metres stays below the ankle of a Z-up
 // clip in millimetres; copied as they are, it would point up, or be 1000 times too small.
-std::vector<std::optional<Vec3>> neutral_end_sites(const Skeleton& topology, std::span<const Vec3> neutral_offsets) {
+// `neutral`: the topology with the neutral pose's offsets.
+std::vector<std::optional<Vec3>> neutral_end_sites(const Skeleton& topology, const Skeleton& neutral) {
   Quat body = Quat::Identity();
   for (JointIndex j = 0; j < topology.num_joints(); ++j) {
     if (topology.children(j).size() < 2) continue;
@@ -106,27 +101,22 @@ std::vector<std::optional<Vec3>> neutral_end_sites(const Skeleton& topology, std
     std::vector<double> weights;
     for (JointIndex c : topology.children(j)) {
       from.push_back(topology.offset(c));
-      to.push_back(neutral_offsets[static_cast<size_t>(c)]);
+      to.push_back(neutral.offset(c));
       weights.push_back(to.back().norm());
     }
     body = kabsch(from, to, weights, Quat::Identity());
     break;
   }
-  std::vector<Vec3> neutral_rest(neutral_offsets.size());
-  for (JointIndex j = 0; j < topology.num_joints(); ++j) {
-    const JointIndex p = topology.parent(j);
-    const auto ju = static_cast<size_t>(j);
-    neutral_rest[ju] = neutral_offsets[ju] + (p == kNoParent ? Vec3::Zero() : neutral_rest[static_cast<size_t>(p)]);
-  }
-  const double topology_extent = extent_of(topology.rest_positions()), neutral_extent = extent_of(neutral_rest);
+  const double topology_extent = extent_of(topology.rest_positions());
+  const double neutral_extent = extent_of(neutral.rest_positions());
   const double body_ratio = topology_extent > 0 && neutral_extent > 0 ? neutral_extent / topology_extent : 1.0;
-  std::vector<std::optional<Vec3>> out(neutral_offsets.size());
+  std::vector<std::optional<Vec3>> out(static_cast<size_t>(topology.num_joints()));
   for (JointIndex j = 0; j < topology.num_joints(); ++j) {
     const auto ju = static_cast<size_t>(j);
     const std::optional<Vec3>& tip = topology.end_site(j);
     if (!tip) continue;
     const Vec3& from = topology.offset(j);
-    const Vec3& to = neutral_offsets[ju];
+    const Vec3& to = neutral.offset(j);
     if ((from - to).norm() <= 1e-12 * from.norm()) {
       out[ju] = tip;  // the neutral is the topology's rest pose (keeps rigid round trips exact)
     } else if (topology.parent(j) == kNoParent || from.norm() == 0.0 || to.norm() == 0.0) {
@@ -175,8 +165,9 @@ Result<RecoveredMotion> recover_rotations(const SkeletonDesc& topology, std::spa
   if ((options.median_lengths || options.typical_neutral_frame) && num_frames > 0)
     medians = median_bone_lengths(topo, positions, num_frames);
   std::span<const Vec3> neutral = options.neutral_positions;
-  if (!neutral.empty()) out.neutral_frame = -1;
-  if (neutral.empty() && num_frames > 0) {
+  if (!neutral.empty()) {
+    out.neutral_frame = -1;
+  } else if (num_frames > 0) {
     out.neutral_frame = options.typical_neutral_frame ? typical_frame(topo, positions, num_frames, medians) : 0;
     neutral = positions.subspan(static_cast<size_t>(out.neutral_frame) * num_joints, num_joints);
   }
@@ -209,7 +200,8 @@ Result<RecoveredMotion> recover_rotations(const SkeletonDesc& topology, std::spa
       }
     }
   }
-  out.skeleton = topo.with_offsets(offsets).with_end_sites(neutral_end_sites(topo, offsets));
+  const Skeleton with_neutral_offsets = topo.with_offsets(offsets);
+  out.skeleton = with_neutral_offsets.with_end_sites(neutral_end_sites(topo, with_neutral_offsets));
   const Skeleton& skel = out.skeleton;
   out.motion = make_rest_motion(skel, num_frames, fps);
   out.bone_length_variation.assign(num_joints, 0.0);

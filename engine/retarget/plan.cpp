@@ -23,15 +23,12 @@ Vec3 up_vector(Axis a) { return Vec3::Unit(axis_index(a)); }
 // both bodies fell back to bone-chain lengths, which count a foot's forward length on some
 // rigs and not on others (3% off for H36M onto Mixamo).
 std::optional<double> standing_height_over_motion(const Skeleton& reference, const Motion& motion) {
-  const long long frames = motion.num_frames();
-  const long long samples = std::min<long long>(65, frames);
   const auto nj = static_cast<size_t>(reference.num_joints());
   const Vec3 up = up_vector(reference.up_axis());
   std::vector<Quat> global(nj);
   std::vector<Vec3> positions(nj);
   std::vector<double> heights;
-  for (long long s = 0; s < samples; ++s) {
-    const long long f = samples == 1 ? 0 : s * (frames - 1) / (samples - 1);
+  for (const long long f : spread_frames(motion.num_frames(), 65)) {
     forward_kinematics_frame(reference, motion.frame_rotations(f), motion.root_translations[static_cast<size_t>(f)],
                              motion.frame_translations(f), global, positions);
     const Stance stance = measure_stance(reference, positions, global, up);

@@ -1050,7 +1050,8 @@ Result<BvhData> BvhParser::run() {
     }
     motion_.translation_animated = std::move(animated_);
   }
-  desc_.up_axis = guess_clip_up_axis(*first, motion_).axis;
+  out.up = guess_clip_up_axis(*first, motion_);
+  desc_.up_axis = out.up.axis;
   Result<Skeleton> skeleton = build_skeleton(desc_);
   if (!skeleton.ok()) return std::move(skeleton).take_status().with_file(path_);
   out.skeleton = std::move(skeleton).value();

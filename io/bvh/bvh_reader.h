@@ -51,6 +51,7 @@
 
 #include "engine/core/result.h"
 #include "engine/motion/motion.h"
+#include "engine/skeleton/measure.h"
 #include "engine/skeleton/skeleton.h"
 #include "io/bvh/bvh_channels.h"
 
@@ -86,6 +87,7 @@ struct BvhData {
   std::vector<BvhJointChannels> channels;  // [J]
   double frame_time = 0;                   // seconds, exactly as written
   std::vector<std::string> warnings;       // "path:line: warning: ..."
+  UpAxisGuess up;                          // the guess the skeleton's up axis was set from
 };
 
 // `path_for_messages` names the text in messages (and gives the skeleton name: its stem).

@@ -7,7 +7,6 @@
 
 #include "engine/motion/world_turn.h"
 #include "io/bvh/bvh_reader.h"
-#include "io/bvh/bvh_up_axis.h"
 #include "io/common/text_file.h"
 #include "io/hdf5/sha256.h"
 #include "io/positions/positions.h"
@@ -28,16 +27,16 @@ std::string lower_extension(const std::string& path) {
 // from it ([target.scale]) is expected in the file's own frame, and exporters whose rest
 // pose lies keep legs that mislead a sign. A file whose rest pose and poses both stand on
 // their heads gets a warning that says how to turn it.
-Status orient_bvh_clip(LoadedClip& clip, const std::optional<UpAxisGuess>& forced) {
+// `posed`: the reader's guess from the poses (BvhData::up), which set the skeleton's axis.
+Status orient_bvh_clip(LoadedClip& clip, const UpAxisGuess& posed, const std::optional<UpAxisGuess>& forced) {
   if (!forced) {
+    if (!posed.confident || posed.sign > 0) return {};  // the rest pose is asked only then
     const UpAxisGuess rest = guess_up_axis(clip.skeleton);
-    if (!rest.confident || rest.sign > 0 || rest.axis != clip.skeleton.up_axis()) return {};
-    const UpAxisGuess posed = guess_clip_up_axis(clip.skeleton, clip.motion);
-    if (!posed.confident || posed.sign > 0 || posed.axis != rest.axis) return {};
-    const char axis = "xyz"[axis_index(rest.axis)];
-    clip.warnings.push_back(clip.task.source + ": warning: the legs point up the +" + std::string(1, axis) +
+    if (!rest.confident || rest.sign > 0 || rest.axis != posed.axis) return {};
+    const std::string axis(1, "xyz"[axis_index(posed.axis)]);
+    clip.warnings.push_back(clip.task.source + ": warning: the legs point up the +" + axis +
                             " axis in the rest pose and the motion: exported upside down? source.up_axis = \"-" +
-                            std::string(1, axis) + "\" (--source-up -" + std::string(1, axis) + ") turns it to stand");
+                            axis + "\" (--source-up -" + axis + ") turns it to stand");
     return {};
   }
   const UpAxisGuess up = *forced;
@@ -122,7 +121,7 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
     clip.skeleton = std::move(bvh->skeleton);
     clip.motion = std::move(bvh->motion);
     clip.warnings = std::move(bvh->warnings);
-    MOTIONMILL_RETURN_IF_ERROR(orient_bvh_clip(clip, options_.source_up));
+    MOTIONMILL_RETURN_IF_ERROR(orient_bvh_clip(clip, bvh->up, options_.source_up));
     return clip;
   }
   clip.source_sha256 = sha256_hex(bytes);
@@ -149,10 +148,10 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
   // The first frame's bone directions are the neutral pose F_0 (the seed's convention),
   // unless its bones are off their lengths (then the most typical frame's), with each
   // bone's median length; the clip's up axis is guessed from its poses.
-  Result<UprightRecovery> upright =
+  Result<RecoveredMotion> upright =
       recover_upright(topology, positions->positions, options_.positions_fps, options_.source_up);
   if (!upright.ok()) return std::move(upright).take_status().with_file(task.source);
-  RecoveredMotion& recovered = upright->recovered;
+  RecoveredMotion& recovered = *upright;
   if (recovered.neutral_frame > 0)
     clip.warnings.push_back(task.source + ": warning: frame 0 has a bone far off its median length (a glitch?); " +
                             "frame " + std::to_string(recovered.neutral_frame) + " is the neutral pose");

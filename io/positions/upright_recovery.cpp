@@ -5,28 +5,26 @@
 
 namespace motionmill::io {
 
-Result<UprightRecovery> recover_upright(const SkeletonDesc& topology, std::vector<Vec3>& positions, double fps,
+Result<RecoveredMotion> recover_upright(const SkeletonDesc& topology, std::vector<Vec3>& positions, double fps,
                                        const std::optional<UpAxisGuess>& forced) {
   RecoverOptions options;
   options.median_lengths = true;
   options.typical_neutral_frame = true;
-  UprightRecovery out;
+  UpAxisGuess up;
   if (forced) {
-    out.up = *forced;
+    up = *forced;
   } else {
-    MOTIONMILL_ASSIGN_OR_RETURN(out.recovered, recover_rotations(topology, positions, fps, options));
-    out.up = guess_clip_up_axis(out.recovered.skeleton, out.recovered.motion);
-    if (!out.up.confident || (out.up.axis == topology.up_axis && out.up.sign > 0)) return out;
+    MOTIONMILL_ASSIGN_OR_RETURN(RecoveredMotion recovered, recover_rotations(topology, positions, fps, options));
+    up = guess_clip_up_axis(recovered.skeleton, recovered.motion);
+    if (!up.confident || (up.axis == topology.up_axis && up.sign > 0)) return recovered;
   }
   SkeletonDesc oriented = topology;
-  oriented.up_axis = out.up.axis;
-  if (out.up.sign < 0) {
-    const Quat turn = half_turn_after(out.up.axis);
+  oriented.up_axis = up.axis;
+  if (up.sign < 0) {
+    const Quat turn = half_turn_after(up.axis);
     for (Vec3& x : positions) x = turn * x;
-    out.turned = true;
   }
-  MOTIONMILL_ASSIGN_OR_RETURN(out.recovered, recover_rotations(oriented, positions, fps, options));
-  return out;
+  return recover_rotations(oriented, positions, fps, options);
 }
 
 }  // namespace motionmill::io

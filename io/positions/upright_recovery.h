@@ -23,14 +23,9 @@
 
 namespace motionmill::io {
 
-struct UprightRecovery {
-  RecoveredMotion recovered;
-  UpAxisGuess up;        // the clip's up as guessed or forced (sign -1: it pointed down the axis)
-  bool turned = false;   // the positions were turned a half turn before recovery
-};
-
 // `positions`: frame-major [frames x joints] world positions (turned in place when needed).
-Result<UprightRecovery> recover_upright(const SkeletonDesc& topology, std::vector<Vec3>& positions, double fps,
+// The result's skeleton has the clip's up axis.
+Result<RecoveredMotion> recover_upright(const SkeletonDesc& topology, std::vector<Vec3>& positions, double fps,
                                        const std::optional<UpAxisGuess>& forced = std::nullopt);
 
 }  // namespace motionmill::io

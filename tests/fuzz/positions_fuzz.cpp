@@ -40,12 +40,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Result<std::vector<size_t>> columns = io::topology_columns(topology, order, p->joint_names, "fuzz", warnings);
   if (!columns.ok()) return 0;
   io::select_columns(p->positions, *columns);
-  Result<io::UprightRecovery> r = io::recover_upright(topology, p->positions, 30.0);
+  Result<RecoveredMotion> r = io::recover_upright(topology, p->positions, 30.0);
   if (!r.ok()) {
     (void)r.status().to_string();
     return 0;
   }
-  for (const Quat& q : r->recovered.motion.local_rotations)
+  for (const Quat& q : r->motion.local_rotations)
     if (!q.coeffs().allFinite() || std::abs(q.norm() - 1.0) > 1e-6) __builtin_trap();
   return 0;
 }

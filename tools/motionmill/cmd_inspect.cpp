@@ -11,7 +11,6 @@
 #include "engine/rig/rig_inference.h"
 #include "engine/skeleton/measure.h"
 #include "io/bvh/bvh_reader.h"
-#include "io/bvh/bvh_up_axis.h"
 #include "io/config/builtin_rigs.h"
 #include "io/config/skeleton_file.h"
 #include "io/hdf5/archive_summary.h"
@@ -113,7 +112,7 @@ int inspect_bvh(const std::string& path) {
   const Skeleton& s = bvh->skeleton;
   // The guess the reader made from posed frames (a rest pose that lies along +X says
   // nothing about which way the motion stands).
-  const UpAxisGuess up = io::guess_clip_up_axis(s, bvh->motion);
+  const UpAxisGuess& up = bvh->up;
   const char* axes = "xyz";
   size_t channels = 0;
   for (const auto& c : bvh->channels) channels += c.channels.size();

@@ -3,9 +3,9 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 
 #include "engine/kinematics/fk.h"
 #include "engine/skeleton/measure.h"
@@ -18,12 +18,11 @@
 namespace motionmill::test {
 namespace {
 
-namespace fs = std::filesystem;
-
-// Writes frame-major positions as CSV, file column c holding joint columns[c] of `poses`;
-// `header` names the columns ("Name_x,Name_y,Name_z,...") when non-empty.
+// Writes frame-major positions as CSV, file column c holding joint columns[c] of `poses`
+// (joint c when `columns` is empty); `header` names the columns ("Name_x,Name_y,Name_z,...")
+// when non-empty.
 void write_positions_csv(const std::string& path, const Poses& poses, long long frames, int joints,
-                         const std::vector<size_t>& columns, const std::vector<std::string>& header = {}) {
+                         const std::vector<size_t>& columns = {}, const std::vector<std::string>& header = {}) {
   std::ofstream out(path);
   out.precision(17);
   for (size_t c = 0; c < header.size(); ++c)
@@ -31,11 +30,35 @@ void write_positions_csv(const std::string& path, const Poses& poses, long long 
   if (!header.empty()) out << "\n";
   for (long long f = 0; f < frames; ++f) {
     for (size_t c = 0; c < static_cast<size_t>(joints); ++c) {
-      const Vec3& x = poses.position(f, static_cast<JointIndex>(columns[c]));
+      const Vec3& x = poses.position(f, static_cast<JointIndex>(columns.empty() ? c : columns[c]));
       out << (c ? "," : "") << x.x() << "," << x.y() << "," << x.z();
     }
     out << "\n";
   }
+}
+
+// Random milder poses (30% of make_humanoid_motion's) whose first frame, the neutral, is
+// the T-pose.
+Motion mild_motion(const Skeleton& body, std::uint64_t seed, long long frames) {
+  Motion motion = make_humanoid_motion(body, seed, frames);
+  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);
+  for (JointIndex j = 0; j < body.num_joints(); ++j) motion.rotation(0, j) = Quat::Identity();
+  return motion;
+}
+
+// The one clip `name` of an archive (nullopt, with a test failure, when it cannot be read).
+std::optional<io::ClipRecord> read_only_clip(const std::string& archive, const std::string& name) {
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(archive);
+  if (!reader.ok()) {
+    ADD_FAILURE() << reader.status().to_string();
+    return std::nullopt;
+  }
+  Result<io::ClipRecord> clip = reader->read_clip(name);
+  if (!clip.ok()) {
+    ADD_FAILURE() << clip.status().to_string();
+    return std::nullopt;
+  }
+  return std::move(*clip);
 }
 
 // SMPL joint positions (the shipped smpl24 topology, columns in SMPL's order) onto the
@@ -46,22 +69,9 @@ TEST(CliPositions, SmplRetargetThroughTheShippedTopology) {
   const std::string topology = source_path("configs/skeletons/smpl24.toml");
   Result<Skeleton> smpl = io::load_skeleton(topology);
   ASSERT_TRUE(smpl.ok()) << smpl.status().to_string();
-  Motion motion = make_humanoid_motion(*smpl, 11, 12);
-  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);  // milder poses
-  for (JointIndex j = 0; j < smpl->num_joints(); ++j) motion.rotation(0, j) = Quat::Identity();  // neutral = T-pose
-  const Poses poses = compute_poses(*smpl, motion);
+  const Motion motion = mild_motion(*smpl, 11, 12);
   const std::string csv = dir / "smpl_clip.csv";
-  {
-    std::ofstream out(csv);
-    out.precision(17);
-    for (long long f = 0; f < motion.num_frames(); ++f) {
-      for (JointIndex j = 0; j < smpl->num_joints(); ++j) {
-        const Vec3& x = poses.position(f, j);
-        out << (j ? "," : "") << x.x() << "," << x.y() << "," << x.z();
-      }
-      out << "\n";
-    }
-  }
+  write_positions_csv(csv, compute_poses(*smpl, motion), motion.num_frames(), smpl->num_joints());
   const std::string out = dir / "smpl.h5";
   const std::vector<std::string> args = {"retarget", csv, "-o", out, "--source-skeleton", topology,
                                          "--target-skeleton", data_path("skeletons/mixamo_layout.toml"),
@@ -70,10 +80,8 @@ TEST(CliPositions, SmplRetargetThroughTheShippedTopology) {
   ASSERT_EQ(r.exit_code, 0) << describe(args, r);
   EXPECT_EQ(r.err.find("warning:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("reference: inferred humanoid (22 joints named from the hierarchy"), std::string::npos) << r.err;
-  Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
-  ASSERT_TRUE(reader.ok());
-  Result<io::ClipRecord> clip = reader->read_clip("smpl_clip");
-  ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+  const std::optional<io::ClipRecord> clip = read_only_clip(out, "smpl_clip");
+  ASSERT_TRUE(clip);
   EXPECT_EQ(clip->motion.fps, 50.0);  // positions files carry none: --source-fps
   EXPECT_EQ(clip->motion.num_frames(), 12);
   EXPECT_LT(metric(*clip, "max_bone_length_error"), 1e-5);
@@ -89,9 +97,7 @@ TEST(CliPositions, StandUpWhateverTheirUpAxisAndUnit) {
   const std::string topology = source_path("configs/skeletons/smpl24.toml");
   Result<Skeleton> smpl = io::load_skeleton(topology);
   ASSERT_TRUE(smpl.ok()) << smpl.status().to_string();
-  Motion motion = make_humanoid_motion(*smpl, 7, 10);
-  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);
-  for (JointIndex j = 0; j < smpl->num_joints(); ++j) motion.rotation(0, j) = Quat::Identity();
+  const Motion motion = mild_motion(*smpl, 7, 10);
   const Poses poses = compute_poses(*smpl, motion);
   struct Variant {
     std::string name;
@@ -112,26 +118,16 @@ TEST(CliPositions, StandUpWhateverTheirUpAxisAndUnit) {
   for (const Variant& v : variants) {
     SCOPED_TRACE(v.name);
     const std::string csv = dir / (v.name + ".csv");
-    {
-      std::ofstream out(csv);
-      out.precision(17);
-      for (long long f = 0; f < motion.num_frames(); ++f) {
-        for (JointIndex j = 0; j < smpl->num_joints(); ++j) {
-          const Vec3 x = v.from_y_up(poses.position(f, j));
-          out << (j ? "," : "") << x.x() << "," << x.y() << "," << x.z();
-        }
-        out << "\n";
-      }
-    }
+    Poses turned = poses;
+    for (Vec3& x : turned.positions) x = v.from_y_up(x);
+    write_positions_csv(csv, turned, motion.num_frames(), smpl->num_joints());
     const std::string out = dir / (v.name + ".h5");
     const std::vector<std::string> args = {"retarget", csv, "-o", out, "--source-skeleton", topology,
                                            "--target-skeleton", target_path};
     const CliResult r = run_cli(args);
     ASSERT_EQ(r.exit_code, 0) << describe(args, r);
-    Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
-    ASSERT_TRUE(reader.ok());
-    Result<io::ClipRecord> clip = reader->read_clip(v.name);
-    ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+    std::optional<io::ClipRecord> clip = read_only_clip(out, v.name);
+    ASSERT_TRUE(clip);
     ASSERT_EQ(clip->positions.size(), static_cast<size_t>(motion.num_frames() * target->num_joints()));
     clips.push_back(std::move(*clip));
   }
@@ -165,10 +161,8 @@ TEST(CliPositions, StandUpWhateverTheirUpAxisAndUnit) {
                                          "--target-skeleton", target_path, "--source-up", "y"};
   const CliResult r = run_cli(args);
   ASSERT_EQ(r.exit_code, 0) << describe(args, r);
-  Result<io::ArchiveReader> reader = io::ArchiveReader::open(lying);
-  ASSERT_TRUE(reader.ok());
-  Result<io::ClipRecord> clip = reader->read_clip("z_up_mm");
-  ASSERT_TRUE(clip.ok());
+  const std::optional<io::ClipRecord> clip = read_only_clip(lying, "z_up_mm");
+  ASSERT_TRUE(clip);
   EXPECT_LT(std::abs(at(*clip, 0, head).y() - at(*clip, 0, hips).y()), 0.1 * height);
 }
 
@@ -184,9 +178,7 @@ TEST(CliPositions, AKinectOrderTopologyReadsItsColumnsInThatOrder) {
   Result<Skeleton> body = build_skeleton(topology->skeleton);
   ASSERT_TRUE(body.ok());
   const int joints = body->num_joints();
-  Motion motion = make_humanoid_motion(*body, 5, 8);
-  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);
-  for (JointIndex j = 0; j < joints; ++j) motion.rotation(0, j) = Quat::Identity();
+  const Motion motion = mild_motion(*body, 5, 8);
   const Poses poses = compute_poses(*body, motion);
 
   // The file's column c is the joint the topology file lists c-th.
@@ -194,9 +186,7 @@ TEST(CliPositions, AKinectOrderTopologyReadsItsColumnsInThatOrder) {
   for (size_t k = 0; k < file_columns.size(); ++k) file_columns[topology->file_order[k]] = k;
   write_positions_csv(dir / "kinect.csv", poses, motion.num_frames(), joints, file_columns);
   // The same data in parents-first order, with that order's topology file.
-  std::vector<size_t> in_order(static_cast<size_t>(joints));
-  for (size_t k = 0; k < in_order.size(); ++k) in_order[k] = k;
-  write_positions_csv(dir / "ordered.csv", poses, motion.num_frames(), joints, in_order);
+  write_positions_csv(dir / "ordered.csv", poses, motion.num_frames(), joints);
   ASSERT_TRUE(io::write_skeleton_file(dir / "ordered.toml", *body).ok());
 
   const std::string target = data_path("skeletons/mixamo_layout.toml");
@@ -209,11 +199,9 @@ TEST(CliPositions, AKinectOrderTopologyReadsItsColumnsInThatOrder) {
   };
   run("kinect.csv", kinect, "kinect.h5");
   run("ordered.csv", dir / "ordered.toml", "ordered.h5");
-  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "kinect.h5");
-  Result<io::ArchiveReader> b = io::ArchiveReader::open(dir / "ordered.h5");
-  ASSERT_TRUE(a.ok() && b.ok());
-  Result<io::ClipRecord> ca = a->read_clip("kinect"), cb = b->read_clip("ordered");
-  ASSERT_TRUE(ca.ok() && cb.ok());
+  const std::optional<io::ClipRecord> ca = read_only_clip(dir / "kinect.h5", "kinect");
+  const std::optional<io::ClipRecord> cb = read_only_clip(dir / "ordered.h5", "ordered");
+  ASSERT_TRUE(ca && cb);
   EXPECT_EQ(clip_difference(*ca, *cb), "");
   EXPECT_LT(metric(*ca, "mean_direction_error_deg"), 10.0);
 }
@@ -226,21 +214,18 @@ TEST(CliPositions, ACsvHeaderMatchesColumnsByName) {
   Result<Skeleton> body = io::load_skeleton(topology);
   ASSERT_TRUE(body.ok()) << body.status().to_string();
   const int joints = body->num_joints();
-  Motion motion = make_humanoid_motion(*body, 9, 8);
-  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);
-  for (JointIndex j = 0; j < joints; ++j) motion.rotation(0, j) = Quat::Identity();
+  const Motion motion = mild_motion(*body, 9, 8);
   const Poses poses = compute_poses(*body, motion);
-  std::vector<size_t> in_order(static_cast<size_t>(joints)), shuffled(static_cast<size_t>(joints));
+  std::vector<size_t> shuffled(static_cast<size_t>(joints));
   std::vector<std::string> shuffled_names, other_names;
-  for (size_t k = 0; k < in_order.size(); ++k) {
-    in_order[k] = k;
-    shuffled[k] = (k * 5 + 3) % in_order.size();  // 5 and 17 are coprime: a permutation
+  for (size_t k = 0; k < shuffled.size(); ++k) {
+    shuffled[k] = (k * 5 + 3) % shuffled.size();  // 5 and 17 are coprime: a permutation
     shuffled_names.push_back(body->joint_name(static_cast<JointIndex>(shuffled[k])));
     other_names.push_back("p" + std::to_string(k));
   }
-  write_positions_csv(dir / "plain.csv", poses, motion.num_frames(), joints, in_order);
+  write_positions_csv(dir / "plain.csv", poses, motion.num_frames(), joints);
   write_positions_csv(dir / "named.csv", poses, motion.num_frames(), joints, shuffled, shuffled_names);
-  write_positions_csv(dir / "unnamed.csv", poses, motion.num_frames(), joints, in_order, other_names);
+  write_positions_csv(dir / "unnamed.csv", poses, motion.num_frames(), joints, {}, other_names);
   std::vector<std::string> partly = shuffled_names;
   partly[4] = "Elsewhere";
   write_positions_csv(dir / "partly.csv", poses, motion.num_frames(), joints, shuffled, partly);
@@ -251,13 +236,7 @@ TEST(CliPositions, ACsvHeaderMatchesColumnsByName) {
                                            "--source-skeleton", topology, "--target-skeleton", target};
     return run_cli(args);
   };
-  const auto clip = [&](const std::string& name) -> std::optional<io::ClipRecord> {
-    Result<io::ArchiveReader> r = io::ArchiveReader::open(dir / (name + ".h5"));
-    if (!r.ok()) return std::nullopt;
-    Result<io::ClipRecord> c = r->read_clip(name);
-    if (!c.ok()) return std::nullopt;
-    return std::move(*c);
-  };
+  const auto clip = [&](const std::string& name) { return read_only_clip(dir / (name + ".h5"), name); };
   EXPECT_EQ(run("plain").exit_code, 0);
   const CliResult named = run("named");
   EXPECT_EQ(named.exit_code, 0) << named.err;
@@ -291,16 +270,12 @@ TEST(CliPositions, AGlitchedFirstFrameIsNotTheNeutral) {
   Result<Skeleton> body = io::load_skeleton(topology);
   ASSERT_TRUE(body.ok()) << body.status().to_string();
   const int joints = body->num_joints();
-  Motion motion = make_humanoid_motion(*body, 4, 12);
-  for (Quat& q : motion.local_rotations) q = Quat::Identity().slerp(0.3, q);
-  for (JointIndex j = 0; j < joints; ++j) motion.rotation(0, j) = Quat::Identity();
+  const Motion motion = mild_motion(*body, 4, 12);
   Poses poses = compute_poses(*body, motion);
-  std::vector<size_t> in_order(static_cast<size_t>(joints));
-  for (size_t k = 0; k < in_order.size(); ++k) in_order[k] = k;
-  write_positions_csv(dir / "sound.csv", poses, motion.num_frames(), joints, in_order);
+  write_positions_csv(dir / "sound.csv", poses, motion.num_frames(), joints);
   const JointIndex hip = *body->find("LHip");
   poses.positions[static_cast<size_t>(hip)] = Vec3::Zero();  // frame 0
-  write_positions_csv(dir / "glitched.csv", poses, motion.num_frames(), joints, in_order);
+  write_positions_csv(dir / "glitched.csv", poses, motion.num_frames(), joints);
 
   const std::string target_path = data_path("skeletons/mixamo_layout.toml");
   Result<Skeleton> target = io::load_skeleton(target_path);
@@ -315,11 +290,9 @@ TEST(CliPositions, AGlitchedFirstFrameIsNotTheNeutral) {
   EXPECT_NE(glitched.err.find("warning: frame 0 has a bone far off its median length (a glitch?); frame "),
             std::string::npos)
       << glitched.err;
-  Result<io::ArchiveReader> a = io::ArchiveReader::open(dir / "sound.h5");
-  Result<io::ArchiveReader> b = io::ArchiveReader::open(dir / "glitched.h5");
-  ASSERT_TRUE(a.ok() && b.ok());
-  Result<io::ClipRecord> sound = a->read_clip("sound"), other = b->read_clip("glitched");
-  ASSERT_TRUE(sound.ok() && other.ok());
+  const std::optional<io::ClipRecord> sound = read_only_clip(dir / "sound.h5", "sound");
+  const std::optional<io::ClipRecord> other = read_only_clip(dir / "glitched.h5", "glitched");
+  ASSERT_TRUE(sound && other);
   const auto nt = static_cast<size_t>(target->num_joints());
   const JointIndex hips = *target->find("mixamorig:Hips");
   for (const char* name : {"mixamorig:LeftUpLeg", "mixamorig:RightUpLeg", "mixamorig:Spine"}) {
@@ -354,10 +327,8 @@ TEST(CliPositions, AClipThatStartsSeatedIsScaledByItsStandingLegs) {
   }
   const double thigh = body->offset(*body->find("LKnee")).norm();
   seated.root_translations[0].y() -= thigh;  // feet stay on the floor
-  std::vector<size_t> in_order(static_cast<size_t>(joints));
-  for (size_t k = 0; k < in_order.size(); ++k) in_order[k] = k;
-  write_positions_csv(dir / "standing.csv", compute_poses(*body, standing), frames, joints, in_order);
-  write_positions_csv(dir / "seated.csv", compute_poses(*body, seated), frames, joints, in_order);
+  write_positions_csv(dir / "standing.csv", compute_poses(*body, standing), frames, joints);
+  write_positions_csv(dir / "seated.csv", compute_poses(*body, seated), frames, joints);
 
   const std::string target_path = data_path("skeletons/mixamo_layout.toml");
   Result<Skeleton> target = io::load_skeleton(target_path);
@@ -368,10 +339,8 @@ TEST(CliPositions, AClipThatStartsSeatedIsScaledByItsStandingLegs) {
                                            "--source-skeleton", topology, "--target-skeleton", target_path};
     const CliResult r = run_cli(args);
     ASSERT_EQ(r.exit_code, 0) << describe(args, r);
-    Result<io::ArchiveReader> reader = io::ArchiveReader::open(dir / (name + ".h5"));
-    ASSERT_TRUE(reader.ok());
-    Result<io::ClipRecord> clip = reader->read_clip(name);
-    ASSERT_TRUE(clip.ok());
+    std::optional<io::ClipRecord> clip = read_only_clip(dir / (name + ".h5"), name);
+    ASSERT_TRUE(clip);
     clips.push_back(std::move(*clip));
   }
   EXPECT_NEAR(metric(clips[1], "leg_ratio"), metric(clips[0], "leg_ratio"), 0.01 * metric(clips[0], "leg_ratio"));

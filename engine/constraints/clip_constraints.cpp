@@ -137,6 +137,36 @@ JointIndex leg_chain_root(const Skeleton& s, JointIndex j, const std::vector<std
   return a;
 }
 
+// The lowest joint above every marked joint (kNoParent when none is marked).
+JointIndex common_ancestor(const Skeleton& s, const std::vector<std::uint8_t>& marked) {
+  std::vector<int> below_count(static_cast<size_t>(s.num_joints()), 0);
+  int num_marked = 0;
+  for (JointIndex j = 0; j < s.num_joints(); ++j) {
+    if (!marked[static_cast<size_t>(j)]) continue;
+    ++num_marked;
+    for (JointIndex k = j; k != kNoParent; k = s.parent(k)) ++below_count[static_cast<size_t>(k)];
+  }
+  if (num_marked == 0) return kNoParent;
+  // Parents come first, so the last joint above all of them is the lowest.
+  JointIndex lowest = kNoParent;
+  for (JointIndex j = 0; j < s.num_joints(); ++j)
+    if (below_count[static_cast<size_t>(j)] == num_marked) lowest = j;
+  return lowest;
+}
+
+// A touch's chain root when the clip's feet are held: the child of the pelvis (the lowest
+// joint above every foot joint) on the path up from joint j, so that a touch turns the
+// arms and spine (or a leg below its hip) but never the pelvis. Turning the pelvis swings a
+// free foot, which its plant's ramp then pulls back to the transfer at once: a 0.6-unit
+// pop of meta27_walk_clap's left foot at a clap (demo job, jitter_ratio 13). kNoParent
+// (every ancestor) when no foot is held or j is not below the pelvis.
+JointIndex below(const Skeleton& s, JointIndex pelvis, JointIndex j) {
+  if (pelvis == kNoParent) return kNoParent;
+  for (JointIndex k = j; k != kNoParent; k = s.parent(k))
+    if (s.parent(k) == pelvis) return k;
+  return kNoParent;
+}
+
 // Short of a dead-straight leg: there no pose is strictly inside the reach, and the hard
 // solve cannot converge.
 constexpr double kStraight = 1.0 - 1e-6;
@@ -156,6 +186,130 @@ LegAbove leg_above(const Skeleton& s, JointIndex ankle) {
   }
   if (a != ankle) leg.hip = a;
   return leg;
+}
+
+// How far from its hip a planted joint may be held on a frame where the transfer puts it
+// `extension` away, for a leg (from planted_leg) of full reach `length`: kReach of the
+// length, or the transfer's own extension when that is longer, short of dead straight
+// (kStraight), where no pose is strictly inside the reach and the hard solve cannot converge.
+double reach_radius(double length, double extension) {
+  constexpr double kReach = 0.995;
+  return std::max(kReach * length, std::min(kStraight * length, extension));
+}
+
+// The leg that holds planted joint j: the two bones above the ankle, where the ankle is j
+// itself or, for a toe whose parent is planted too, its parent (then the foot bone counts).
+LegAbove planted_leg(const Skeleton& s, JointIndex j, const std::vector<std::uint8_t>& planted_joint) {
+  JointIndex ankle = j;
+  double foot = 0;
+  if (s.parent(j) != kNoParent && planted_joint[static_cast<size_t>(s.parent(j))]) {
+    ankle = s.parent(j);
+    foot = s.offset(j).norm();
+  }
+  LegAbove leg = leg_above(s, ankle);
+  leg.length += foot;
+  return leg;
+}
+
+std::vector<std::uint8_t> planted_joints(const std::vector<Constraint>& cs, int num_joints) {
+  std::vector<std::uint8_t> planted(static_cast<size_t>(num_joints), 0);
+  for (const Constraint& c : cs)
+    if (c.type == ConstraintType::kPlant && c.weight > 0) planted[static_cast<size_t>(c.joints[0])] = 1;
+  return planted;
+}
+
+// Detected plants lose the frames at their ends where the reference's foot is leaving or
+// arriving. Found by height and speed, a walk's ankle plant runs from heel strike through
+// heel off, and there the reference's leg is straight while its hip travels on, so the
+// ankle rises with it (CMU 12_01: 0.6 units, 4 cm, over a span's last 20 frames). One
+// anchor for the whole span then had to sit where the straight leg reaches at both ends,
+// above and ahead of where the foot stands, and the knee bent through every stance: on the
+// walk retargeted onto its own body the median frame's largest joint change was 22
+// degrees (2.4 with the trim). An end frame leaves the span while the reference's joint
+// there stands higher than its span's median height by more than kPlantRise of the leg's
+// reach (or twice the capture's noise, when larger), or while the span's mean position is
+// out of the leg's reach (reach_radius) by more than that, at that frame or on the ramp
+// beyond it: a ramp that cannot get there pops the foot when it lets go, while a
+// straight-legged stance that sways a little is left to the anchor's small shift in
+// plant_anchors. The toe's plant holds the foot through heel off; a foot that slides flat
+// in the reference keeps its span, since that sliding is what the plant removes. Judged on
+// the reference mapped into the target world (the root mode's uniform scale keeps these
+// ratios), not on the target's transfer, whose feet slide by what the proportions change.
+// A span keeps at least half its frames (the anchor's shift handles what is left).
+// Explicit plants, legs the mapping does not carry whole, and contexts without mapped
+// reference positions keep their frames.
+constexpr double kPlantRise = 0.01;
+
+// The capture's noise at a joint over a span: the median size of its second differences
+// |x(f+1) - 2 x(f) + x(f-1)| (about 2.4 sigma for white noise of sigma per axis; clean
+// mocap's are a hundredth of kPlantRise).
+double noise_scale(std::span<const Vec3> xs) {
+  std::vector<double> d;
+  for (size_t f = 1; f + 1 < xs.size(); ++f) d.push_back((xs[f + 1] - 2.0 * xs[f] + xs[f - 1]).norm());
+  if (d.empty()) return 0;
+  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+void trim_detected_plants(std::vector<Constraint>& cs, const ConstraintContext& ctx, int blend) {
+  if (ctx.reference == nullptr || ctx.reference_of_target.empty()) return;
+  const auto nr = static_cast<size_t>(ctx.reference->num_joints);
+  if (nr == 0 || ctx.reference_mapped_positions.size() % nr != 0) return;
+  const auto frames = static_cast<long long>(ctx.reference_mapped_positions.size() / nr);
+  auto ref = [&](long long f, JointIndex r) -> const Vec3& {
+    return ctx.reference_mapped_positions[static_cast<size_t>(f) * nr + static_cast<size_t>(r)];
+  };
+  const int up = axis_index(ctx.up_axis);
+  const Skeleton& s = *ctx.target;
+  const std::vector<std::uint8_t> planted = planted_joints(cs, s.num_joints());
+  for (Constraint& c : cs) {
+    if (c.type != ConstraintType::kPlant || !c.detected || c.weight <= 0 || c.last >= frames) continue;
+    const JointIndex j = c.joints[0];
+    const LegAbove leg = planted_leg(s, j, planted);
+    if (leg.hip == kNoParent) continue;
+    // The leg's joints from j up to the hip, as the reference's joints.
+    std::vector<JointIndex> chain;
+    for (JointIndex a = j; a != kNoParent; a = s.parent(a)) {
+      chain.push_back(reference_joint(ctx, a));
+      if (a == leg.hip) break;
+    }
+    if (std::find(chain.begin(), chain.end(), kNoParent) != chain.end()) continue;
+    double length = 0;  // the reference leg's reach (its bones are rigid: any frame)
+    for (size_t b = 0; b + 1 < chain.size(); ++b)
+      length += (ref(c.first, chain[b]) - ref(c.first, chain[b + 1])).norm();
+    if (!(length > 0)) continue;
+    const JointIndex rj = chain.front(), rhip = chain.back();
+    std::vector<Vec3> xs;
+    std::vector<double> heights;
+    for (long long f = c.first; f <= c.last; ++f) {
+      xs.push_back(ref(f, rj));
+      heights.push_back(xs.back()[up]);
+    }
+    std::nth_element(heights.begin(), heights.begin() + static_cast<long>(heights.size() / 2), heights.end());
+    const double stance = heights[heights.size() / 2];
+    const double rise = std::max(kPlantRise * length, 2.0 * noise_scale(xs));
+    Vec3 sum = Vec3::Zero();
+    for (const Vec3& x : xs) sum += x;
+    auto leaves = [&](long long end, long long ramp_from, long long ramp_to) {
+      if (ref(end, rj)[up] - stance > rise) return true;
+      const Vec3 mean = sum / static_cast<double>(c.last - c.first + 1);
+      for (long long f = std::max<long long>(0, ramp_from); f <= std::min(frames - 1, ramp_to); ++f) {
+        const Vec3& hip = ref(f, rhip);
+        if ((mean - hip).norm() > reach_radius(length, (ref(f, rj) - hip).norm()) + rise) return true;
+      }
+      return false;
+    };
+    const long long keep = (c.last - c.first + 2) / 2;
+    while (c.last - c.first + 1 > keep) {
+      if (leaves(c.last, c.last, c.last + blend)) {
+        sum -= ref(c.last--, rj);
+      } else if (leaves(c.first, c.first - blend, c.first)) {
+        sum -= ref(c.first++, rj);
+      } else {
+        break;
+      }
+    }
+  }
 }
 
 // Anchors of every plant (zero for other types): means lifted to the floor level, then
@@ -212,9 +366,7 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
       partner[k] = i;
     }
   }
-  std::vector<std::uint8_t> planted_joint(static_cast<size_t>(s.num_joints()), 0);
-  for (size_t i = 0; i < cs.size(); ++i)
-    if (is_plant(i)) planted_joint[static_cast<size_t>(cs[i].joints[0])] = 1;
+  const std::vector<std::uint8_t> planted_joint = planted_joints(cs, s.num_joints());
   std::vector<std::uint8_t> done(cs.size(), 0);
   for (size_t i = 0; i < cs.size(); ++i) {
     if (!is_plant(i) || done[i]) continue;
@@ -233,7 +385,6 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
     // their hips too moved whole standing spans, e.g. 20 degrees of knee over the last 200
     // frames of meta27_walk_clap. A rigid foot whose ankle follows its toe beyond reach is
     // fitted per frame instead: fit_foot_into_reach.)
-    constexpr double kReach = 0.995;
     struct Limb {
       size_t plant;
       JointIndex hip = kNoParent;
@@ -242,14 +393,8 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
     Limb limbs[2] = {{i}, {k}};
     const int num_limbs = pair ? 2 : 1;
     for (int l = 0; l < num_limbs; ++l) {
-      JointIndex j = cs[limbs[l].plant].joints[0];
-      JointIndex ankle = j;
-      if (s.parent(j) != kNoParent && planted_joint[static_cast<size_t>(s.parent(j))]) {
-        ankle = s.parent(j);
-        limbs[l].length += s.offset(j).norm();
-      }
-      const LegAbove leg = leg_above(s, ankle);
-      limbs[l].length += leg.length;
+      const LegAbove leg = planted_leg(s, cs[limbs[l].plant].joints[0], planted_joint);
+      limbs[l].length = leg.length;
       limbs[l].hip = leg.hip;
     }
     // Alternating projections onto the balls |anchor + shift - hip(f)| <= radius(f): starts
@@ -262,8 +407,7 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
         const JointIndex j = c.joints[0];
         for (long long f = c.first; f <= c.last; ++f) {
           const Vec3& hip = unc.position(f, limbs[l].hip);
-          const double radius = std::max(kReach * limbs[l].length,
-                                         std::min(kStraight * limbs[l].length, (unc.position(f, j) - hip).norm()));
+          const double radius = reach_radius(limbs[l].length, (unc.position(f, j) - hip).norm());
           const Vec3 v = anchor[limbs[l].plant] + shift - hip;
           const double over = v.norm() - radius;
           if (over > 0) {
@@ -432,7 +576,7 @@ void add_foot_pair(const Skeleton& s, const std::vector<Constraint>& cs, size_t 
 
 }  // namespace
 
-Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& constraints,
+Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& requested,
                                                const ConstraintContext& ctx) {
   long long frames = 0;
   MOTIONMILL_RETURN_IF_ERROR(check_context(ctx, &frames));
@@ -443,13 +587,16 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
   const std::vector<double> clearance = rest_clearances(target, ctx.up_axis);
   const int blend = effective_blend_frames(ctx.blend_frames, ctx.blend_seconds, ctx.fps);
 
+  for (size_t ci = 0; ci < requested.size(); ++ci)
+    MOTIONMILL_RETURN_IF_ERROR(validate_constraint(requested[ci], static_cast<int>(ci), target, frames));
+  std::vector<Constraint> constraints = requested;
+  trim_detected_plants(constraints, ctx, blend);
+
   ClipConstraints out;
   out.constraints_ = constraints;
   out.up_axis_ = ctx.up_axis;
   out.floor_height_ = ctx.floor_height;
   out.blend_frames_ = blend;
-  for (size_t ci = 0; ci < constraints.size(); ++ci)
-    MOTIONMILL_RETURN_IF_ERROR(validate_constraint(constraints[ci], static_cast<int>(ci), target, frames));
   std::vector<size_t> partner;
   out.anchors_ = plant_anchors(constraints, ctx, clearance, partner);
   // Foot joints: those with a plant or a floor; their terms move the leg only.
@@ -460,6 +607,7 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
   std::vector<JointIndex> chain_root(static_cast<size_t>(target.num_joints()), kNoParent);
   for (JointIndex j = 0; j < target.num_joints(); ++j)
     if (foot_joint[static_cast<size_t>(j)]) chain_root[static_cast<size_t>(j)] = leg_chain_root(target, j, foot_joint);
+  const JointIndex pelvis = common_ancestor(target, foot_joint);
 
   // Terms gathered in constraint order, then packed per frame (CSR) keeping that order, so
   // the term order of a frame is deterministic.
@@ -555,9 +703,11 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& co
           }
           dir = dir.norm() > eps ? Vec3(dir.normalized()) : Vec3::Zero();
           t.joint = j0;
+          t.chain_root = below(target, pelvis, j0);
           t.target = blended(j0, mid - 0.5 * d * dir);
           list.add(f, t);
           t.joint = j1;
+          t.chain_root = below(target, pelvis, j1);
           t.target = blended(j1, mid + 0.5 * d * dir);
           list.add(f, t);
           break;

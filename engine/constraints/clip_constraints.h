@@ -40,6 +40,15 @@
 //          length). Ramp frames are not checked (a known gap: hard mode can fail there).
 //          Plant and floor terms of foot joints move the leg only (FrameTerm::chain_root =
 //          that hip joint): turning the pelvis to place one foot swings the other foot.
+//          Detected plants (Constraint::detected) first lose the frames at their ends where
+//          the reference's foot leaves or arrives: while the mapped reference joint there
+//          stands over 1% of its leg's reach (or twice its frame-to-frame noise) above the
+//          span's median height, or the span's mean is that far out of the reference leg's
+//          reach at the frame or on its ramp. A span keeps at least half its frames;
+//          constraints() holds the spans as enforced.
+//          Touch terms, once the clip has foot terms, turn the joints below the pelvis (the
+//          lowest joint above every foot joint) only: a pelvis turned for a hand contact
+//          swings a free foot, which its plant's ramp then pulls back in one frame.
 //   floor  up . x >= floor_height + rest clearance of the joint.
 // Ramps: a span [first, last] has full weight inside; for d = 1..B frames outside it, with
 // B = max(blend_frames, round(blend_seconds * fps)) (so a 120 fps clip eases in over as

@@ -291,6 +291,85 @@ TEST(ClipConstraints, TouchDistanceScalesWithTheMappedReference) {
   }
 }
 
+// A touch turns the arms and spine, not the pelvis, once the clip's feet are held:
+// turning the pelvis swings a free foot, which its plant's ramp then pulls back at once.
+TEST(ClipConstraints, ATouchLeavesThePelvisAloneWhileTheFeetAreHeld) {
+  Fixture fx;
+  const Constraint touch = touch_span(8, 9, 0, 39);
+  Result<ClipConstraints> alone = ClipConstraints::build({touch}, fx.ctx);
+  ASSERT_TRUE(alone.ok()) << alone.status().to_string();
+  for (const FrameTerm& t : alone->terms(5)) EXPECT_EQ(t.chain_root, kNoParent);  // no feet: the whole body
+  Constraint floor;
+  floor.type = ConstraintType::kFloor;
+  floor.joints = {2};
+  floor.first = 0;
+  floor.last = 39;
+  Constraint other_floor = floor;
+  other_floor.joints = {5};
+  Result<ClipConstraints> held = ClipConstraints::build({touch, floor, other_floor}, fx.ctx);
+  ASSERT_TRUE(held.ok()) << held.status().to_string();
+  int touches = 0;
+  for (const FrameTerm& t : held->terms(5)) {
+    if (t.type != ConstraintType::kTouch) continue;
+    ++touches;
+    EXPECT_EQ(t.chain_root, 7) << "the chest, the pelvis's child above the hands";
+  }
+  EXPECT_EQ(touches, 2);
+}
+
+// A detected ankle plant whose reference heel rises over its last frames (heel off) ends
+// where the rise passes 1% of the leg; the span's mean, and so its anchor, then stays where
+// the foot stands. An explicit plant keeps the frames it was given, and a foot that slides
+// flat keeps its span: that sliding is what a plant removes.
+TEST(ClipConstraints, ADetectedPlantEndsWhereTheReferenceHeelRises) {
+  Fixture fx;
+  // The reference: the left foot standing still, then rising 0.01 per frame from frame 30.
+  Motion m = make_rest_motion(fx.s, 40, 30);
+  for (long long f = 0; f < 40; ++f) {
+    m.root_translations[static_cast<size_t>(f)] = Vec3(0, 1.0, 0);
+    if (f >= 30) m.rotation(f, 1) = so3_exp(Vec3(0.05 * static_cast<double>(f - 29), 0, 0));
+  }
+  const Poses reference = compute_poses(fx.s, m);
+  fx.ctx.reference = &reference;
+  fx.ctx.unconstrained_target = &reference;
+  fx.ctx.reference_mapped_positions = std::span<const Vec3>(reference.positions.data(), reference.positions.size());
+  Constraint detected = plant_span(2, 0, 39);
+  detected.detected = true;
+  Result<ClipConstraints> cc = ClipConstraints::build({detected}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  const Constraint& trimmed = cc->constraints()[0];
+  EXPECT_EQ(trimmed.first, 0);
+  // The ankle (0.4 below the knee joint, leg reach 0.9) turns about the knee joint l_leg:
+  // it rises 0.4 (1 - cos(0.05 k)) at frame 29 + k, over 0.009 from k = 5 (frame 34).
+  EXPECT_GE(trimmed.last, 30);
+  EXPECT_LE(trimmed.last, 33);
+  ASSERT_EQ(cc->terms(10).size(), 1u);
+  const double trimmed_off = (cc->terms(10)[0].target - reference.position(0, 2)).norm();
+  Constraint explicit_plant = plant_span(2, 0, 39);
+  cc = ClipConstraints::build({explicit_plant}, fx.ctx);
+  ASSERT_TRUE(cc.ok());
+  EXPECT_EQ(cc->constraints()[0].last, 39);
+  // Held through the rise, the anchor (the span's mean, lifted into reach) leaves the
+  // standing foot 4x further (measured: 0.0059 trimmed).
+  const double explicit_off = (cc->terms(10)[0].target - reference.position(0, 2)).norm();
+  EXPECT_LT(4 * trimmed_off, explicit_off);
+  // The same foot sliding flat (the whole body moving along x, the knee bent so that the
+  // span's mean stays in the leg's reach) keeps every frame.
+  Motion slide = make_rest_motion(fx.s, 40, 30);
+  for (long long f = 0; f < 40; ++f) {
+    slide.root_translations[static_cast<size_t>(f)] = Vec3(0.001 * static_cast<double>(f), 1.0, 0);
+    slide.rotation(f, 1) = so3_exp(Vec3(0.5, 0, 0));
+  }
+  const Poses sliding = compute_poses(fx.s, slide);
+  fx.ctx.reference = &sliding;
+  fx.ctx.unconstrained_target = &sliding;
+  fx.ctx.reference_mapped_positions = std::span<const Vec3>(sliding.positions.data(), sliding.positions.size());
+  cc = ClipConstraints::build({detected}, fx.ctx);
+  ASSERT_TRUE(cc.ok());
+  EXPECT_EQ(cc->constraints()[0].first, 0);
+  EXPECT_EQ(cc->constraints()[0].last, 39);
+}
+
 TEST(ClipConstraints, FloorIsOneSidedAtRestClearance) {
   Fixture fx;
   fx.ctx.floor_height = -1.0;

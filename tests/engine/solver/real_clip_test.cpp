@@ -247,6 +247,48 @@ TEST_P(WalkFeet, PlantsRemoveSkatingWithoutPenetrationOrJitter) {
 
 INSTANTIATE_TEST_SUITE_P(Legs, WalkFeet, ::testing::Values(0.8, 1.2));
 
+// The CMU walk onto its own body: the transfer is the reference itself, so foot contacts
+// have almost nothing to fix and must leave the legs as they are. Before detected plants
+// lost the frames where the reference's foot leaves (trim_detected_plants), the ankle's
+// plant ran through heel off, its anchor was lifted into reach of the straight leg at the
+// span's end, and the knee bent through every stance: the median frame's largest joint
+// change was 22 degrees (2.4 with the trim, soft mode), with the plants met either way.
+TEST(WalkFeetOnItsOwnBody, ContactsLeaveTheStanceLegsAlmostUnchanged) {
+  RetargetedClip c;
+  ScaleSpec same;
+  same.entries = {{"legs", 1.0}};
+  ASSERT_TRUE(c.load("cmu_12_01_walk_cgspeed.bvh", "cmu.toml", same)) << c.error;
+  std::vector<JointIndex> feet;
+  for (const char* key : {"LeftFoot", "LeftToes", "RightFoot", "RightToes"}) feet.push_back(c.joint(key));
+  const std::vector<Constraint> contacts =
+      detect_contacts(c.data.skeleton, c.reference_poses, c.data.motion.fps, c.plan.mapping.reference_of_target,
+                      c.target, feet, ContactDetectionOptions{});
+  Result<ClipConstraints> cc = ClipConstraints::build(contacts, c.context());
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  Motion refined = c.transfer;
+  std::vector<SolveReport> reports(static_cast<size_t>(refined.num_frames()));
+  ASSERT_TRUE(refine_clip(c.target, *cc, SolverOptions{}, {0, refined.num_frames()}, refined, reports).ok());
+  std::vector<double> largest_change;
+  for (long long f = 0; f < refined.num_frames(); ++f) {
+    double worst = 0;
+    for (JointIndex j = 0; j < c.target.num_joints(); ++j)
+      worst = std::max(worst, angle_between(c.transfer.rotation(f, j), refined.rotation(f, j)));
+    largest_change.push_back(worst * 180.0 / std::numbers::pi);
+  }
+  std::nth_element(largest_change.begin(), largest_change.begin() + static_cast<long>(largest_change.size() / 2),
+                   largest_change.end());
+  const double median = largest_change[largest_change.size() / 2];
+  const Poses after = compute_poses(c.target, refined);
+  Result<ConstraintMetrics> m = measure_constraints(
+      {&c.target, &cc.value(), &c.transfer, &refined, &c.unconstrained, &after, reports});
+  ASSERT_TRUE(m.ok()) << m.status().to_string();
+  std::cout << "own body: median frame's largest joint change " << median << " degrees, skate "
+            << m->foot_skate_before << " -> " << m->foot_skate_after << ", max residual " << m->max_residual << "\n";
+  EXPECT_LE(median, 5.0);
+  EXPECT_LE(m->foot_skate_after, 0.01 * m->foot_skate_before);
+  EXPECT_LE(m->max_residual, 1e-4 * c.height);
+}
+
 // Issue 7: the CMU walk with every detected contact (plants and floors), soft and hard mode,
 // legs x0.8 and x1.2. Without the limb start, ~1 frame in 6 (legs near full stretch) ran
 // 20-100 Gauss-Newton iterations (linear convergence). Prints the histogram (frames per
@@ -326,15 +368,18 @@ TEST_P(WalkContactsConvergence, EveryConstrainedFrameConvergesInAFewIterations) 
 INSTANTIATE_TEST_SUITE_P(LegsAndMode, WalkContactsConvergence,
                          ::testing::Combine(::testing::Values(0.8, 1.2), ::testing::Values(false, true)));
 
-// The frame the issue measured (legs x1.2, frame 13, soft mode). It carries six terms
-// (plants on LeftFoot and LeftToeBase, floors on both feet). Plain Gauss-Newton from the
-// transfer creeps for 28 iterations to E = 1.1801, another local minimum (the knee 77 deg
-// away); the limb start (limb_start.h) reaches E = 1.17054 in a few Newton steps, and the
-// plain solver started there and run to a far tighter tolerance finds nothing lower.
-TEST(WalkContactsFrame13, SoftPlantConvergesInAFewIterations) {
+// A frame with the leg near full stretch (legs x1.2, frame 15, soft mode; plants on
+// LeftFoot and LeftToeBase, floors on both feet). Plain Gauss-Newton from the transfer
+// creeps to its 100-iteration limit and stops higher (E 0.11643); the limb start
+// (limb_start.h) reaches E 0.11605 in a few Newton steps, and the plain solver started
+// there and run to a far tighter tolerance finds nothing lower. (Until the detected plants
+// were trimmed to what one point holds, the issue's frame 13 was such a frame: E 1.17054
+// against plain's 1.1801 in 28 iterations; its ankle anchor was lifted into the straight
+// leg's reach, and it is now an easy frame, 5 against 6 iterations.)
+TEST(WalkContactsFrame15, SoftPlantConvergesInAFewIterations) {
   WalkContacts w;
   ASSERT_TRUE(w.load(1.2));
-  const long long f = 13;
+  const long long f = 15;
   const std::span<const FrameTerm> terms = w.constraints->terms(f);
   for (const FrameTerm& t : terms)
     std::cout << "  term " << (t.kind == TermKind::kPoint ? "point" : "above") << " joint "
@@ -359,14 +404,15 @@ TEST(WalkContactsFrame13, SoftPlantConvergesInAFewIterations) {
   const std::vector<Quat> tight = solve(strict, polished, result);
   double moved = 0;
   for (size_t k = 0; k < result.size(); ++k) moved = std::max(moved, angle_between(result[k], tight[k]));
-  std::cout << "frame 13: E0 " << r.initial_cost << ", E " << r.final_cost << " in " << r.iterations
+  std::cout << "frame 15: E0 " << r.initial_cost << ", E " << r.final_cost << " in " << r.iterations
             << " iterations (converged " << r.converged << "); plain LM " << plain.final_cost << " in "
             << plain.iterations << "; polished to 1e-15: E " << polished.final_cost << " in " << polished.iterations
             << " iterations, joints moved <= " << moved * 180 / std::numbers::pi << " deg\n";
   EXPECT_TRUE(r.converged);
   EXPECT_LE(r.iterations, 10);
-  EXPECT_LE(r.final_cost, 1.1706);
-  EXPECT_LT(r.final_cost, plain.final_cost - 5e-3);
+  EXPECT_LE(r.final_cost, 0.1161);
+  EXPECT_LT(r.final_cost, plain.final_cost - 2e-4);
+  EXPECT_GE(plain.iterations, 30);
   EXPECT_LE(r.final_cost - polished.final_cost, 1e-8 * polished.final_cost);
   EXPECT_LT(moved, 1e-6);
 }

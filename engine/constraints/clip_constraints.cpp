@@ -405,11 +405,25 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
         const Constraint& c = cs[limbs[l].plant];
         if (limbs[l].hip == kNoParent) continue;
         const JointIndex j = c.joints[0];
+        // A toe whose ankle is planted somewhere in the clip: on the frames its ankle's own
+        // plant does not cover (heel off, toe off), the foot keeps the transfer's
+        // orientation about the held toe, so the ankle must be in the leg's reach there.
+        const JointIndex ankle = s.parent(j);
+        const bool toe = ankle != kNoParent && planted_joint[static_cast<size_t>(ankle)] != 0;
+        const Constraint* ankle_plant = (toe && pair) ? &cs[limbs[1 - l].plant] : nullptr;
+        const double leg_only = toe ? leg_above(s, ankle).length : limbs[l].length;
         for (long long f = c.first; f <= c.last; ++f) {
           const Vec3& hip = unc.position(f, limbs[l].hip);
-          const double radius = reach_radius(limbs[l].length, (unc.position(f, j) - hip).norm());
-          const Vec3 v = anchor[limbs[l].plant] + shift - hip;
-          const double over = v.norm() - radius;
+          const bool ankle_free = toe && (ankle_plant == nullptr || f < ankle_plant->first || f > ankle_plant->last);
+          const Vec3 bone = ankle_free ? Vec3(unc.position(f, ankle) - unc.position(f, j)) : Vec3::Zero();
+          const double radius = ankle_free ? reach_radius(leg_only, (unc.position(f, ankle) - hip).norm())
+                                           : reach_radius(limbs[l].length, (unc.position(f, j) - hip).norm());
+          const Vec3 v = anchor[limbs[l].plant] + shift + bone - hip;
+          // A free ankle's small overshoot is left to fit_foot_into_reach: shifting for it
+          // bends the knee of the whole stance (the CMU walk onto its own body: 2.4 -> 5.6
+          // degrees at the median frame); a large one (sst20's circle walk onto Mixamo: 10
+          // cm, the toe held behind a hip that walks on) pops the foot when the toe lets go.
+          const double over = v.norm() - radius - (ankle_free ? kPlantRise * leg_only : 0.0);
           if (over > 0) {
             shift -= over * v.normalized();
             worst = std::max(worst, over);

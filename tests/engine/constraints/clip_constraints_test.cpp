@@ -291,6 +291,38 @@ TEST(ClipConstraints, TouchDistanceScalesWithTheMappedReference) {
   }
 }
 
+// A toe held after its ankle's plant has ended (heel off): the foot keeps the transfer's
+// orientation about the toe, so the toe's anchor must keep that ankle in the leg's reach
+// (up to 1% of it, left to the per-frame fit) on every such frame. Judged with the toe's
+// longer reach (leg + foot) alone, the ankle was left at 1.1 leg lengths from a hip that
+// walks on, and the per-frame fit popped the foot when the toe let go (sst20's circle walk
+// onto Mixamo: jitter_ratio 3.7 -> 7.4 with the trimmed ankle plants).
+TEST(ClipConstraints, AToeHeldAfterItsHeelLiftsKeepsTheAnkleInReach) {
+  Fixture fx;
+  // The body walks 0.02 per frame along +z, the way its toes point, legs straight.
+  Motion m = make_rest_motion(fx.s, 40, 30);
+  for (long long f = 0; f < 40; ++f) m.root_translations[static_cast<size_t>(f)] = Vec3(0, 1.0, 0.02 * static_cast<double>(f));
+  const Poses walk = compute_poses(fx.s, m);
+  fx.ctx.unconstrained_target = &walk;
+  fx.ctx.reference = &walk;
+  const Constraint ankle = plant_span(2, 0, 10);
+  const Constraint toe = plant_span(3, 0, 39);
+  Result<ClipConstraints> cc = ClipConstraints::build({ankle, toe}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  const Vec3 anchor = cc->plant_anchor(1);
+  const double leg = fx.s.offset(1).norm() + fx.s.offset(2).norm();
+  Vec3 mean = Vec3::Zero();
+  for (long long f = 0; f <= 39; ++f) mean += walk.position(f, 3) / 40.0;
+  double worst = 0, worst_at_mean = 0;
+  for (long long f = 11; f <= 39; ++f) {
+    const Vec3 bone = walk.position(f, 2) - walk.position(f, 3);
+    worst = std::max(worst, (anchor + bone - walk.position(f, 0)).norm());
+    worst_at_mean = std::max(worst_at_mean, (mean + bone - walk.position(f, 0)).norm());
+  }
+  EXPECT_GT(worst_at_mean, 1.05 * leg);  // the premise: the toe's mean is out of reach
+  EXPECT_LE(worst, 1.01 * leg + 1e-9) << worst / leg;
+}
+
 // A touch turns the arms and spine, not the pelvis, once the clip's feet are held:
 // turning the pelvis swings a free foot, which its plant's ramp then pulls back at once.
 TEST(ClipConstraints, ATouchLeavesThePelvisAloneWhileTheFeetAreHeld) {

@@ -252,7 +252,7 @@ INSTANTIATE_TEST_SUITE_P(Legs, WalkFeet, ::testing::Values(0.8, 1.2));
 // lost the frames where the reference's foot leaves (trim_detected_plants), the ankle's
 // plant ran through heel off, its anchor was lifted into reach of the straight leg at the
 // span's end, and the knee bent through every stance: the median frame's largest joint
-// change was 22 degrees (2.4 with the trim, soft mode), with the plants met either way.
+// change was 22 degrees (2.5 with the trim, soft mode), with the plants met either way.
 TEST(WalkFeetOnItsOwnBody, ContactsLeaveTheStanceLegsAlmostUnchanged) {
   RetargetedClip c;
   ScaleSpec same;
@@ -368,18 +368,17 @@ TEST_P(WalkContactsConvergence, EveryConstrainedFrameConvergesInAFewIterations) 
 INSTANTIATE_TEST_SUITE_P(LegsAndMode, WalkContactsConvergence,
                          ::testing::Combine(::testing::Values(0.8, 1.2), ::testing::Values(false, true)));
 
-// A frame with the leg near full stretch (legs x1.2, frame 15, soft mode; plants on
-// LeftFoot and LeftToeBase, floors on both feet). Plain Gauss-Newton from the transfer
-// creeps to its 100-iteration limit and stops higher (E 0.11643); the limb start
-// (limb_start.h) reaches E 0.11605 in a few Newton steps, and the plain solver started
-// there and run to a far tighter tolerance finds nothing lower. (Until the detected plants
-// were trimmed to what one point holds, the issue's frame 13 was such a frame: E 1.17054
-// against plain's 1.1801 in 28 iterations; its ankle anchor was lifted into the straight
-// leg's reach, and it is now an easy frame, 5 against 6 iterations.)
-TEST(WalkContactsFrame15, SoftPlantConvergesInAFewIterations) {
+// The frame the issue measured (legs x1.2, frame 13, soft mode; plants on LeftFoot and
+// LeftToeBase, floors on both feet), the leg near full stretch. Plain Gauss-Newton from
+// the transfer creeps to its 100-iteration limit and stops higher (E 0.40506); the limb
+// start (limb_start.h) reaches E 0.40440 in a few Newton steps, and the plain solver started
+// there and run to a far tighter tolerance finds nothing lower. (Before detected plants
+// were trimmed where the reference's foot leaves, this frame's ankle anchor was lifted into
+// the straight leg's reach: E 1.17054 against plain's 1.1801 in 28 iterations.)
+TEST(WalkContactsFrame13, SoftPlantConvergesInAFewIterations) {
   WalkContacts w;
   ASSERT_TRUE(w.load(1.2));
-  const long long f = 15;
+  const long long f = 13;
   const std::span<const FrameTerm> terms = w.constraints->terms(f);
   for (const FrameTerm& t : terms)
     std::cout << "  term " << (t.kind == TermKind::kPoint ? "point" : "above") << " joint "
@@ -404,17 +403,19 @@ TEST(WalkContactsFrame15, SoftPlantConvergesInAFewIterations) {
   const std::vector<Quat> tight = solve(strict, polished, result);
   double moved = 0;
   for (size_t k = 0; k < result.size(); ++k) moved = std::max(moved, angle_between(result[k], tight[k]));
-  std::cout << "frame 15: E0 " << r.initial_cost << ", E " << r.final_cost << " in " << r.iterations
+  std::cout << "frame 13: E0 " << r.initial_cost << ", E " << r.final_cost << " in " << r.iterations
             << " iterations (converged " << r.converged << "); plain LM " << plain.final_cost << " in "
             << plain.iterations << "; polished to 1e-15: E " << polished.final_cost << " in " << polished.iterations
             << " iterations, joints moved <= " << moved * 180 / std::numbers::pi << " deg\n";
   EXPECT_TRUE(r.converged);
   EXPECT_LE(r.iterations, 10);
-  EXPECT_LE(r.final_cost, 0.1161);
-  EXPECT_LT(r.final_cost, plain.final_cost - 2e-4);
+  EXPECT_LE(r.final_cost, 0.4045);
+  EXPECT_LT(r.final_cost, plain.final_cost - 3e-4);
   EXPECT_GE(plain.iterations, 30);
   EXPECT_LE(r.final_cost - polished.final_cost, 1e-8 * polished.final_cost);
-  EXPECT_LT(moved, 1e-6);
+  // Radians. The polish creeps along the flat swivel (1.1e-6 here, 6e-5 degrees); another
+  // minimum would be degrees away.
+  EXPECT_LT(moved, 1e-5);
 }
 
 }  // namespace

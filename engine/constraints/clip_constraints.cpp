@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "engine/motion/motion.h"
 #include "engine/skeleton/measure.h"
 
 namespace motionmill {
@@ -160,7 +161,7 @@ JointIndex common_ancestor(const Skeleton& s, const std::vector<std::uint8_t>& m
 // free foot, which its plant's ramp then pulls back to the transfer at once: a 0.6-unit
 // pop of meta27_walk_clap's left foot at a clap (demo job, jitter_ratio 13). kNoParent
 // (every ancestor) when no foot is held or j is not below the pelvis.
-JointIndex below(const Skeleton& s, JointIndex pelvis, JointIndex j) {
+JointIndex touch_chain_root(const Skeleton& s, JointIndex pelvis, JointIndex j) {
   if (pelvis == kNoParent) return kNoParent;
   for (JointIndex k = j; k != kNoParent; k = s.parent(k))
     if (s.parent(k) == pelvis) return k;
@@ -240,17 +241,6 @@ std::vector<std::uint8_t> planted_joints(const std::vector<Constraint>& cs, int 
 // reference positions keep their frames.
 constexpr double kPlantRise = 0.01;
 
-// The capture's noise at a joint over a span: the median size of its second differences
-// |x(f+1) - 2 x(f) + x(f-1)| (about 2.4 sigma for white noise of sigma per axis; clean
-// mocap's are a hundredth of kPlantRise).
-double noise_scale(std::span<const Vec3> xs) {
-  std::vector<double> d;
-  for (size_t f = 1; f + 1 < xs.size(); ++f) d.push_back((xs[f + 1] - 2.0 * xs[f] + xs[f - 1]).norm());
-  if (d.empty()) return 0;
-  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
-  return d[d.size() / 2];
-}
-
 void trim_detected_plants(std::vector<Constraint>& cs, const ConstraintContext& ctx, int blend) {
   if (ctx.reference == nullptr || ctx.reference_of_target.empty()) return;
   const auto nr = static_cast<size_t>(ctx.reference->num_joints);
@@ -287,7 +277,9 @@ void trim_detected_plants(std::vector<Constraint>& cs, const ConstraintContext& 
     }
     std::nth_element(heights.begin(), heights.begin() + static_cast<long>(heights.size() / 2), heights.end());
     const double stance = heights[heights.size() / 2];
-    const double rise = std::max(kPlantRise * length, 2.0 * noise_scale(xs));
+    // Twice the capture's noise (the median second difference: about 2.4 sigma for white
+    // noise of sigma per axis; clean mocap's are a hundredth of kPlantRise).
+    const double rise = std::max(kPlantRise * length, 2.0 * second_difference_quantile(xs, 0.5));
     Vec3 sum = Vec3::Zero();
     for (const Vec3& x : xs) sum += x;
     auto leaves = [&](long long end, long long ramp_from, long long ramp_to) {
@@ -717,11 +709,11 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& re
           }
           dir = dir.norm() > eps ? Vec3(dir.normalized()) : Vec3::Zero();
           t.joint = j0;
-          t.chain_root = below(target, pelvis, j0);
+          t.chain_root = touch_chain_root(target, pelvis, j0);
           t.target = blended(j0, mid - 0.5 * d * dir);
           list.add(f, t);
           t.joint = j1;
-          t.chain_root = below(target, pelvis, j1);
+          t.chain_root = touch_chain_root(target, pelvis, j1);
           t.target = blended(j1, mid + 0.5 * d * dir);
           list.add(f, t);
           break;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/motion/motion.h"
 #include "engine/skeleton/measure.h"
 
 namespace motionmill {
@@ -49,13 +50,9 @@ std::vector<double> relative_heights(const Poses& poses, long long frames, Joint
 long long speed_half_width(const Poses& poses, long long frames, JointIndex r, double fps, double foot_speed) {
   const long long k = std::max<long long>(1, std::llround(fps / 60.0));
   if (frames < 8 || !(foot_speed > 0)) return k;
-  std::vector<double> d2(static_cast<size_t>(frames - 2));
-  for (long long f = 1; f + 1 < frames; ++f)
-    d2[static_cast<size_t>(f - 1)] =
-        (poses.position(f + 1, r) - 2.0 * poses.position(f, r) + poses.position(f - 1, r)).norm();
-  const auto quartile = d2.begin() + static_cast<std::ptrdiff_t>(d2.size() / 4);
-  std::nth_element(d2.begin(), quartile, d2.end());
-  const double noise = *quartile / (1.10 * std::sqrt(6.0));
+  std::vector<Vec3> path(static_cast<size_t>(frames));
+  for (long long f = 0; f < frames; ++f) path[static_cast<size_t>(f)] = poses.position(f, r);
+  const double noise = second_difference_quantile(path, 0.25) / (1.10 * std::sqrt(6.0));
   const double needed = std::ceil(1.6 * std::sqrt(2.0) * noise * fps / (2.0 * foot_speed / 3.0));
   const long long cap = std::max(k, std::llround(0.1 * fps));
   return std::clamp(static_cast<long long>(needed), k, cap);

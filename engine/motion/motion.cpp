@@ -156,4 +156,14 @@ std::vector<long long> spread_frames(long long num_frames, long long max_samples
   return out;
 }
 
+double second_difference_quantile(std::span<const Vec3> path, double q) {
+  if (path.size() < 3) return 0.0;
+  std::vector<double> d2(path.size() - 2);
+  for (size_t f = 1; f + 1 < path.size(); ++f) d2[f - 1] = (path[f + 1] - 2.0 * path[f] + path[f - 1]).norm();
+  const auto index = std::min(d2.size() - 1, static_cast<size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(d2.size())));
+  const auto nth = d2.begin() + static_cast<std::ptrdiff_t>(index);
+  std::nth_element(d2.begin(), nth, d2.end());
+  return *nth;
+}
+
 }  // namespace motionmill

@@ -67,4 +67,9 @@ Motion slice_motion(const Motion& motion, FrameRange range);
 // last, in order (every frame of a shorter clip): the frames clip-wide measures sample.
 std::vector<long long> spread_frames(long long num_frames, long long max_samples);
 
+// The q-quantile (q in [0, 1]: the element at index floor(q * n) of the n sorted values)
+// of the second differences' sizes |x(f+1) - 2 x(f) + x(f-1)| along a joint's path: where
+// the joint stands still they are the capture's noise alone. 0 for a path under 3 points.
+double second_difference_quantile(std::span<const Vec3> path, double q);
+
 }  // namespace motionmill

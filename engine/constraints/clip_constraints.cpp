@@ -234,7 +234,7 @@ std::vector<std::uint8_t> planted_joints(const std::vector<Constraint>& cs, int 
 // straight-legged stance that sways a little is left to the anchor's small shift in
 // plant_anchors. The toe's plant holds the foot through heel off; a foot that slides flat
 // in the reference keeps its span, since that sliding is what the plant removes. Judged on
-// the reference mapped into the target world (the root mode's uniform scale keeps these
+// the reference mapped into the target world (the shape scale, uniform, keeps these
 // ratios), not on the target's transfer, whose feet slide by what the proportions change.
 // A span keeps at least half its frames (the anchor's shift handles what is left).
 // Explicit plants, legs the mapping does not carry whole, and contexts without mapped
@@ -687,7 +687,8 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& re
           auto mapped_ref = [&](JointIndex r) -> const Vec3& {
             return ctx.reference_mapped_positions[static_cast<size_t>(f) * jr + static_cast<size_t>(r)];
           };
-          const Vec3 mid = c.meet_at_reference ? Vec3(0.5 * (mapped_ref(refs.r0) + mapped_ref(refs.r1)))
+          const Vec3 mid = c.meet_at_reference ? Vec3(ctx.reference_placement.cwiseProduct(
+                                                     0.5 * (mapped_ref(refs.r0) + mapped_ref(refs.r1))))
                                                : Vec3(0.5 * (a + b));
           double d = 0;
           if (c.distance) {

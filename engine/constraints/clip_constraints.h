@@ -82,7 +82,13 @@ struct ConstraintContext {
   const Poses* unconstrained_target = nullptr;      // FK of the transfer (target world), [F * J_target]
   const Poses* reference = nullptr;                 // reference FK in its own world, [F * J_ref]
   std::span<const JointIndex> reference_of_target;  // [J_target], kNoParent = unmapped
-  std::span<const Vec3> reference_mapped_positions; // [F * J_ref] in the target world, or empty
+  // [F * J_ref] the reference in the target world, sized by the root map's shape scale
+  // (RootMap::apply_shape), or empty.
+  std::span<const Vec3> reference_mapped_positions;
+  // Per target-world axis, where the root map places a point over where the shape map
+  // puts it (RootMap::scale / shape_scale): a touch meeting at the reference's midpoint
+  // meets where the body travelled to.
+  Vec3 reference_placement = Vec3::Ones();
   double floor_height = 0;
   Axis up_axis = Axis::kY;
   int blend_frames = 5;

@@ -400,13 +400,15 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
     t0 = Clock::now();
     const RootMap root_map = make_root_map(plan, ground);
     LargeVector<Vec3> mapped_reference(reference_poses->positions.size());
-    for (size_t i = 0; i < mapped_reference.size(); ++i) mapped_reference[i] = root_map.apply(reference_poses->positions[i]);
+    for (size_t i = 0; i < mapped_reference.size(); ++i)
+      mapped_reference[i] = root_map.apply_shape(reference_poses->positions[i]);
     ConstraintContext ctx;
     ctx.target = &target;
     ctx.unconstrained_target = &*unconstrained;
     ctx.reference = &*reference_poses;
     ctx.reference_of_target = plan.mapping.reference_of_target;
     ctx.reference_mapped_positions = mapped_reference;
+    ctx.reference_placement = root_map.scale.cwiseQuotient(root_map.shape_scale);
     ctx.floor_height = root_map.target_floor;
     ctx.up_axis = target.up_axis();
     ctx.blend_frames = options_.blend_frames;
@@ -452,6 +454,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
   out.metrics.emplace_back("max_direction_error_deg", rm.max_direction_error_deg);
   out.metrics.emplace_back("root_height_ratio", rm.root_height_ratio);
   out.metrics.emplace_back("leg_ratio", plan.leg_ratio);
+  out.metrics.emplace_back("stride_ratio", plan.stride_ratio);
   out.metrics.emplace_back("constraints", static_cast<double>(constraints.size()));
   out.metric_series.emplace_back("max_direction_error_deg",
                                  std::vector<float>(rm.max_direction_error_deg_per_frame.begin(),

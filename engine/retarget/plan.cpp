@@ -1,6 +1,7 @@
 #include "engine/retarget/plan.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 
@@ -40,7 +41,49 @@ std::optional<double> standing_height_over_motion(const Skeleton& reference, con
   return *q;
 }
 
+// Bone lengths from `top` down to `bottom`; nullopt when top is not an ancestor of bottom.
+std::optional<double> chain_length(const Skeleton& s, JointIndex top, JointIndex bottom) {
+  double length = 0;
+  for (JointIndex j = bottom; j != top; j = s.parent(j)) {
+    if (j == kNoParent) return std::nullopt;
+    length += s.offset(j).norm();
+  }
+  return length;
+}
+
 }  // namespace
+
+std::optional<ThighShin> thigh_shin_lengths(const Skeleton& reference, const Skeleton& target,
+                                            const JointMapping& m) {
+  const std::optional<std::array<JointIndex, 2>> legs = leg_branches(target);
+  if (!legs || m.reference_of_target.size() != static_cast<size_t>(target.num_joints())) return std::nullopt;
+  const std::vector<double> chains = longest_chains(target);
+  ThighShin out;
+  for (const JointIndex leg : *legs) {
+    std::vector<ThighShin> segments;  // top-down along the leg's longest chain
+    for (JointIndex j = leg; j != kNoParent; j = longest_child(target, chains, j)) {
+      const JointIndex top = m.mapped_ancestor(target, j);
+      if (!m.is_mapped(j) || top == kNoParent) continue;
+      const std::optional<double> t = chain_length(target, top, j);
+      const std::optional<double> r = chain_length(reference, m.reference_of_target[static_cast<size_t>(top)],
+                                                   m.reference_of_target[static_cast<size_t>(j)]);
+      if (!t || !r) return std::nullopt;
+      segments.push_back({*t, *r});
+    }
+    if (segments.size() < 2) return std::nullopt;
+    size_t best = 0;
+    for (size_t i = 1; i + 1 < segments.size(); ++i) {
+      const auto sum = [&](size_t k) {
+        return segments[k].target + segments[k + 1].target + segments[k].reference + segments[k + 1].reference;
+      };
+      if (sum(i) > sum(best)) best = i;
+    }
+    out.target += segments[best].target + segments[best + 1].target;
+    out.reference += segments[best].reference + segments[best + 1].reference;
+  }
+  if (!(out.target > 0.0) || !(out.reference > 0.0)) return std::nullopt;
+  return out;
+}
 
 Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& target, JointMapping mapping,
                                 const RetargetOptions& options, const Motion* reference_motion) {
@@ -180,6 +223,8 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
                                                  reference.name() + "\" or target \"" + target.name() +
                                                  "\" is zero (use \"copy\" or an axis scale)");
     plan.leg_ratio = tgt_leg / ref_leg;
+    const std::optional<ThighShin> strides = thigh_shin_lengths(reference, target, plan.mapping);
+    plan.stride_ratio = strides ? strides->target / strides->reference : plan.leg_ratio;
   }
   return plan;
 }

@@ -33,6 +33,7 @@
 // cannot be measured (zero leg length) when the root mode is leg_ratio.
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "engine/core/result.h"
@@ -89,12 +90,35 @@ struct RetargetPlan {
   std::vector<JointIndex> swing_child;
   std::vector<Vec3> swing_bone;
   // Target over reference leg: leg_length of each when both rest poses stand
-  // (rest_pose_stands), else leg_chain_length of each.
+  // (rest_pose_stands), else leg_chain_length of each. Scales the root's height above the
+  // floor (root mode leg_ratio), and distances taken from the reference (a touch's).
   double leg_ratio = 1;
+  // Target over reference thigh + shin (thigh_shin_lengths): scales the root's horizontal
+  // travel (root mode leg_ratio), since a stride follows the bones that swing, not the
+  // pelvis height, which also holds the hip drop and the ankle's height. sst20's ASF-style
+  // body (no hip drop, ankles at the floor) onto Mixamo: leg_ratio 1.259, this 1.053; the
+  // transfer's planted feet slid 0.17 per frame with travel by leg_ratio. leg_ratio when
+  // the legs cannot be measured so.
+  double stride_ratio = 1;
 };
 
 Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& target, JointMapping mapping,
                                 const RetargetOptions& options, const Motion* reference_motion);
+
+// Thigh + shin of both legs on each body, paired through the mapping: along each target
+// leg's longest chain (leg_branches), the segments between consecutive mapped joints (the
+// first from the leg's nearest mapped ancestor), each measured on both bodies as the bone
+// lengths along it, so that a joint only one body has in between (CMU's LHipJoint, a thigh
+// twist) counts. Of each leg's segments, the adjacent pair longest on the two bodies
+// together is hip-knee-ankle: a hip offset or a foot is shorter than either bone.
+// nullopt when a leg has fewer than two mapped segments, a segment's reference joints are
+// not one above the other, or a length is zero.
+struct ThighShin {
+  double target = 0;
+  double reference = 0;
+};
+std::optional<ThighShin> thigh_shin_lengths(const Skeleton& reference, const Skeleton& target,
+                                            const JointMapping& mapping);
 
 // [J_target]: plan.target_translated, plus the joints whose mapped reference joint has an
 // animated translation in `reference` (a motion on plan.reference).

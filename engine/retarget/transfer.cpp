@@ -205,9 +205,13 @@ RootMap make_root_map(const RetargetPlan& plan, const ClipGround& ground) {
   RootMap m;
   m.world_from_reference = plan.world_from_reference;
   m.copy = plan.options.root.kind == RootMode::Kind::kCopy;
-  if (plan.options.root.kind == RootMode::Kind::kLegRatio) m.scale.setConstant(plan.leg_ratio);
-  if (plan.options.root.kind == RootMode::Kind::kAxisScale) m.scale = plan.options.root.axis_scale;
   const int up = plan.target ? axis_index(plan.target->up_axis()) : 1;
+  if (plan.options.root.kind == RootMode::Kind::kLegRatio) {
+    m.scale.setConstant(plan.stride_ratio);
+    m.scale[up] = plan.leg_ratio;
+    m.shape_scale.setConstant(plan.leg_ratio);
+  }
+  if (plan.options.root.kind == RootMode::Kind::kAxisScale) m.scale = m.shape_scale = plan.options.root.axis_scale;
   m.target_floor = m.copy ? ground.reference_floor : m.scale[up] * ground.reference_floor;
   return m;
 }
@@ -260,6 +264,17 @@ Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& 
     if (r != kNoParent) align_tail[k] = neutral_inverse[static_cast<size_t>(r)] * plan.retarget_pose_global[k];
   }
   const RootMap root_map = make_root_map(plan, ground);
+  // [J_target] the nearest translated, mapped proper ancestor of each joint, when the root
+  // map is not uniform: a translated joint below one is placed from it by the shape scale.
+  std::vector<JointIndex> placed_from(nt, kNoParent);
+  if (!root_map.uniform()) {
+    for (JointIndex k = 1; k < num_tgt; ++k) {
+      const JointIndex p = tgt.parent(k);
+      const auto pu = static_cast<size_t>(p);
+      placed_from[static_cast<size_t>(k)] =
+          translated[pu] && plan.mapping.reference_of_target[pu] != kNoParent ? p : placed_from[pu];
+    }
+  }
   std::vector<Quat> global(nt);
   std::vector<Vec3> pos(nt);  // world positions, needed only to express translated joints locally
   const std::vector<JointIndex>& ref_of = plan.mapping.reference_of_target;
@@ -304,7 +319,13 @@ Status transfer(const RetargetPlan& plan, const Motion& reference, const Poses& 
 
       if (translated[ku]) {
         Vec3 x = tgt.offset(k);  // an unmapped root stays at its rest position
-        if (r != kNoParent) x = root_map.apply(reference_poses.position(f, r));
+        if (r != kNoParent) {
+          const JointIndex a = placed_from[ku];
+          x = a == kNoParent ? root_map.apply(reference_poses.position(f, r))
+                             : Vec3(pos[static_cast<size_t>(a)] +
+                                    root_map.apply_shape(reference_poses.position(f, r) -
+                                                         reference_poses.position(f, ref_of[static_cast<size_t>(a)])));
+        }
         pos[ku] = x;
         if (p == kNoParent) {
           out_target.root_translations[static_cast<size_t>(f)] = x;

@@ -10,9 +10,12 @@
 // Translations: a translated target joint (RetargetPlan::target_translated) is placed at
 // its reference joint's world position (target world) through the root mode, about the
 // origin o = (the first-frame horizontal position of the reference pelvis, the floor):
-//   copy: x; leg_ratio: o + leg_ratio (x - o); axis scale: o + s .* (x - o).
-// Its local translation is G^_parent^-1 (x^_k - x^_parent) (the root's: its world
-// position). An unmapped root stays at its rest offset. Every other bone is rigid with
+//   copy: x; leg_ratio: o + s .* (x - o) with s = stride_ratio along the two horizontal
+//   axes and leg_ratio along up; axis scale: o + s .* (x - o).
+// A translated joint below another translated, mapped one a (a 6-channel rig's) is placed
+// from a by the shape scale (RootMap), x = x^_a + shape(x_k - x_a): only the body's place
+// travels by the stride. Its local translation is G^_parent^-1 (x^_k - x^_parent) (the
+// root's: its world position). An unmapped root stays at its rest offset. Every other bone is rigid with
 // its offset. Output quaternions are unit with w >= 0.
 //
 // Threads: transfer writes only frames [range) of out_target and reads only const data,
@@ -33,19 +36,30 @@ struct ClipGround {
 
 // The root mode as a map of reference world points into target world: what translated
 // joints get, and what constraint targets taken from the reference need. leg_ratio and
-// axis scales scale about the world origin, the floor with everything else: heights above
-// the floor and travel from any frame scale alike, and a reference in centimetres maps
-// onto a target in metres as a whole (a map about the reference's first-frame pelvis kept
-// that point, and the floor, in the reference's units: a metre body started 100 m away).
+// axis scales scale about the world origin, the floor with everything else, and a
+// reference in centimetres maps onto a target in metres as a whole (a map about the
+// reference's first-frame pelvis kept that point, and the floor, in the reference's
+// units: a metre body started 100 m away). leg_ratio scales heights above the floor by the
+// leg ratio and horizontal travel by the stride ratio (RetargetPlan::stride_ratio).
+// `shape_scale` sizes the reference's shapes for the target: distances, reaches and a
+// joint's place relative to the body (leg_ratio on every axis in that mode, so a clap's
+// distance or a leg's reach keeps its proportions; the axis scale or 1 otherwise).
 struct RootMap {
   Quat world_from_reference = Quat::Identity();
   Vec3 scale = Vec3::Ones();
+  Vec3 shape_scale = Vec3::Ones();
   bool copy = true;            // copy mode: only the up-axis rotation (bit-exact)
   double target_floor = 0;     // the reference's floor, mapped: where the target stands
   Vec3 apply(const Vec3& reference_point) const {
     const Vec3 x = world_from_reference * reference_point;
     return copy ? x : Vec3(scale.cwiseProduct(x));
   }
+  Vec3 apply_shape(const Vec3& reference_point) const {
+    const Vec3 x = world_from_reference * reference_point;
+    return copy ? x : Vec3(shape_scale.cwiseProduct(x));
+  }
+  // Both maps are one (bit for bit): every translated joint is placed by apply.
+  bool uniform() const { return copy || scale == shape_scale; }
 };
 RootMap make_root_map(const RetargetPlan& plan, const ClipGround& ground);
 

@@ -126,19 +126,44 @@ double skeleton_size(const Skeleton& s) {
 // one-legged test rig pairs its leg with its spine otherwise).
 constexpr double kLegMismatch = 0.25;
 
+namespace {
+// The bone lengths down a branch's longest chain, its end site last; zero-length bones
+// (CMU's LHipJoint sits on the pelvis) are left out, so that they do not shift the rest.
+std::vector<double> chain_bones(const Skeleton& s, std::span<const double> chains, JointIndex branch) {
+  std::vector<double> bones;
+  const double eps = 1e-9 * std::max(1e-12, skeleton_size(s));
+  JointIndex j = branch;
+  for (JointIndex next = branch; next != kNoParent; next = longest_child(s, chains, j)) {
+    j = next;
+    if (s.offset(j).norm() > eps) bones.push_back(s.offset(j).norm());
+  }
+  if (const auto& es = s.end_site(j); es && es->norm() > eps) bones.push_back(es->norm());
+  return bones;
+}
+}  // namespace
+
 std::optional<std::array<JointIndex, 2>> leg_branches(const Skeleton& s) {
   if (s.num_joints() == 0) return std::nullopt;
   const std::span<const JointIndex> branches = s.children(pelvis_joint(s));
   const std::vector<double> chains = longest_chains(s);
+  std::vector<std::vector<double>> bones;
+  for (const JointIndex b : branches) bones.push_back(chain_bones(s, chains, b));
   std::optional<std::array<JointIndex, 2>> best;
   double best_mismatch = INFINITY;
   for (size_t a = 0; a < branches.size(); ++a) {
     for (size_t b = a + 1; b < branches.size(); ++b) {
       const double la = s.offset(branches[a]).norm() + chains[static_cast<size_t>(branches[a])];
       const double lb = s.offset(branches[b]).norm() + chains[static_cast<size_t>(branches[b])];
-      if (!(la > 0.0 && lb > 0.0)) continue;
-      const double mismatch = std::abs(la - lb) / std::max(la, lb);
-      if (mismatch <= kLegMismatch && mismatch < best_mismatch) {  // ties keep the first pair
+      if (!(la > 0.0 && lb > 0.0) || std::abs(la - lb) / std::max(la, lb) > kLegMismatch) continue;
+      // Bone by bone: a body's legs mirror each other, so a leg scaled on its own still
+      // pairs with its twin, not with a spine-and-arm chain of about its total length
+      // (CMU with legs x0.8 paired its right leg with its spine by totals).
+      const std::vector<double>&x = bones[a], &y = bones[b];
+      double differ = 0;
+      for (size_t i = 0; i < std::max(x.size(), y.size()); ++i)
+        differ += std::abs((i < x.size() ? x[i] : 0.0) - (i < y.size() ? y[i] : 0.0));
+      const double mismatch = differ / std::max(la, lb);
+      if (mismatch < best_mismatch) {  // ties keep the first pair
         best_mismatch = mismatch;
         best = std::array<JointIndex, 2>{branches[a], branches[b]};
       }

@@ -44,10 +44,11 @@ std::vector<double> longest_chains(const Skeleton& skeleton);
 // that walking a leg down is linear in its length.
 JointIndex longest_child(const Skeleton& skeleton, std::span<const double> chains, JointIndex j);
 
-// The two legs: of the pelvis's child branches, the two whose longest chains (bone
-// lengths down to a tip, end sites included) are the most alike, as a body's left and
-// right legs are and its spine (with arms and head) is not; within 25% of each other.
-// nullopt when no two branches are such.
+// The two legs: of the pelvis's child branches whose longest chains (bone lengths down to
+// a tip, end sites included) are within 25% of each other, the two most alike bone by bone
+// (the sum of the differences of their non-zero bones in order, over the longer chain), as
+// a body's left and right legs are and its spine (with arms and head) is not. nullopt when
+// no two branches are such.
 std::optional<std::array<JointIndex, 2>> leg_branches(const Skeleton& skeleton);
 
 // Bone lengths from the pelvis down a leg's longest chain, the mean of the two legs; the

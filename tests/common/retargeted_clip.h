@@ -32,7 +32,8 @@ struct RetargetedClip {
   ClipGround ground;
   Motion transfer;
   Poses unconstrained;
-  std::vector<Vec3> mapped;  // reference positions in the target world (root mode)
+  std::vector<Vec3> mapped;  // reference positions in the target world (RootMap::apply_shape)
+  Vec3 placement = Vec3::Ones();  // ConstraintContext::reference_placement
   double target_floor = 0;   // the reference floor, mapped (RootMap::target_floor)
   double height = 1;         // skeleton_height(target)
   std::string error;         // why load() failed
@@ -66,7 +67,8 @@ struct RetargetedClip {
     const RootMap root_map = make_root_map(plan, ground);
     target_floor = root_map.target_floor;
     mapped.resize(reference_poses.positions.size());
-    for (size_t i = 0; i < mapped.size(); ++i) mapped[i] = root_map.apply(reference_poses.positions[i]);
+    for (size_t i = 0; i < mapped.size(); ++i) mapped[i] = root_map.apply_shape(reference_poses.positions[i]);
+    placement = root_map.scale.cwiseQuotient(root_map.shape_scale);
     height = skeleton_height(target);
     return true;
   }
@@ -85,6 +87,7 @@ struct RetargetedClip {
     ctx.reference = &reference_poses;
     ctx.reference_of_target = plan.mapping.reference_of_target;
     ctx.reference_mapped_positions = mapped;
+    ctx.reference_placement = placement;
     ctx.floor_height = target_floor;
     ctx.up_axis = target.up_axis();
     ctx.fps = data.motion.fps;

@@ -271,6 +271,14 @@ TEST(ClipConstraints, TouchTargetsSitAroundTheUnconstrainedMidpoint) {
   ASSERT_TRUE(cc.ok()) << cc.status().to_string();
   EXPECT_LT((cc->terms(3)[0].target - (mid + Vec3(0, 0, 1))).norm(), 1e-12);
   EXPECT_LT((cc->terms(3)[1].target - (mid + Vec3(0, 0, 1))).norm(), 1e-12);
+  // Where the root map places points other than the shape map does (travel by the stride,
+  // heights by the leg), the meeting point is where the body travelled to.
+  fx.ctx.reference_placement = Vec3(0.5, 1.0, 2.0);
+  cc = ClipConstraints::build({touch}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  const Vec3 placed = Vec3(0.5, 1.0, 2.0).cwiseProduct(mid + Vec3(0, 0, 1));
+  EXPECT_LT((cc->terms(3)[0].target - placed).norm(), 1e-12);
+  EXPECT_LT((cc->terms(3)[1].target - placed).norm(), 1e-12);
 }
 
 // The reference's distance is taken as the root mode maps the reference: on a body twice

@@ -226,10 +226,15 @@ TEST(Transfer, LegRatioScalesHeightAndDisplacement) {
   const test::RetargetRun run =
       run_retarget(ref, clip, target, with_root(RootMode::Kind::kLegRatio), nullptr, nullptr, &ground);
   EXPECT_NEAR(run.plan.leg_ratio, ratio, 1e-12);
+  // Thigh and shin are what the legs group halves (the hip offset and the toes keep theirs).
+  EXPECT_NEAR(run.plan.stride_ratio, 0.5, 1e-12);
   // About the world origin, the floor included: heights above the floor (0.83, 1.03, 0.63)
-  // and travel from the first frame scale alike, and the target stands on the floor mapped.
-  for (size_t f = 0; f < 3; ++f)
-    EXPECT_LE((run.motion.root_translations[f] - ratio * clip.root_translations[f]).norm(), 1e-12) << f;
+  // scale by the leg ratio, so the target stands on the floor mapped; travel along the
+  // ground by the stride ratio.
+  for (size_t f = 0; f < 3; ++f) {
+    const Vec3& x = clip.root_translations[f];
+    EXPECT_LE((run.motion.root_translations[f] - Vec3(0.5 * x.x(), ratio * x.y(), 0.5 * x.z())).norm(), 1e-12) << f;
+  }
   const RootMap map = make_root_map(run.plan, ground);
   EXPECT_NEAR(map.target_floor, 0.1 * ratio, 1e-15);
   for (size_t f = 0; f < 3; ++f)
@@ -247,6 +252,80 @@ TEST(Transfer, LegRatioScalesHeightAndDisplacement) {
   EXPECT_LE((scaled.motion.root_translations[1] - Vec3(3.0, 0.565, 2.0)).norm(), 1e-12);
   EXPECT_LE((scaled.motion.root_translations[2] - Vec3(0.0, 0.365, 4.0)).norm(), 1e-12);
   EXPECT_NEAR(make_root_map(scaled.plan, ground).target_floor, 0.05, 1e-15);
+}
+
+// The stride ratio pairs thigh and shin through the mapping, whatever else the legs hold:
+// a target with a deeper hip drop, a higher ankle and a thigh split by a twist joint the
+// reference lacks (unmapped), onto which the pelvis heights say another ratio.
+TEST(Transfer, StrideRatioIsThighPlusShinThroughTheMapping) {
+  const Skeleton ref = make_humanoid();
+  SkeletonDesc desc = ref.to_desc();
+  desc.name = "long_shins";
+  for (const std::string side : {"Left", "Right"}) {
+    const double x = side == "Left" ? 1.0 : -1.0;
+    for (JointDesc& j : desc.joints) {
+      if (j.name == side + "UpperLeg") j.offset = Vec3(x * 0.09, -0.15, 0);  // hip drop 0.05 -> 0.15
+      if (j.name == side + "LowerLeg") {
+        j.parent = side + "ThighTwist";
+        j.offset = Vec3(0, -0.25, 0);
+      }
+      if (j.name == side + "Foot") j.offset = Vec3(0, -0.50, 0);  // shin 0.40 -> 0.50
+      if (j.name == side + "Toes") j.offset = Vec3(0, -0.16, 0.12);  // ankle 0.06 -> 0.16 above the toes
+    }
+    const auto upper = std::find_if(desc.joints.begin(), desc.joints.end(),
+                                    [&](const JointDesc& j) { return j.name == side + "UpperLeg"; });
+    desc.joints.insert(upper + 1, JointDesc{side + "ThighTwist", side + "UpperLeg", Vec3(0, -0.20, 0), std::nullopt});
+  }
+  const Skeleton target = test::build_or_die(desc);
+  Motion clip = make_rest_motion(ref, 2, 30.0);
+  clip.root_translations = {Vec3(0.0, 0.93, 0.0), Vec3(1.0, 0.83, 2.0)};
+  ClipGround ground;  // floor at 0
+  const test::RetargetRun run =
+      run_retarget(ref, clip, target, with_root(RootMode::Kind::kLegRatio), nullptr, nullptr, &ground);
+  ASSERT_FALSE(run.plan.mapping.is_mapped(*target.find("LeftThighTwist")));
+  const double ref_thigh_shin = std::hypot(0.42, 0.01) + std::hypot(0.40, 0.01);
+  EXPECT_NEAR(run.plan.stride_ratio, (0.20 + 0.25 + 0.50) / ref_thigh_shin, 1e-12);
+  const std::optional<ThighShin> legs = thigh_shin_lengths(ref, target, run.plan.mapping);
+  ASSERT_TRUE(legs.has_value());
+  EXPECT_NEAR(legs->target, 2 * 0.95, 1e-12);
+  EXPECT_NEAR(legs->reference, 2 * ref_thigh_shin, 1e-12);
+  // Pelvis heights (1.26 over 0.93, with the reference's slant) give another ratio, which
+  // sizes the height above the floor only.
+  EXPECT_GT(run.plan.leg_ratio - run.plan.stride_ratio, 0.05);
+  const Vec3 moved = run.motion.root_translations[1];
+  EXPECT_NEAR(moved.x(), run.plan.stride_ratio * 1.0, 1e-12);
+  EXPECT_NEAR(moved.z(), run.plan.stride_ratio * 2.0, 1e-12);
+  EXPECT_NEAR(moved.y(), run.plan.leg_ratio * 0.83, 1e-12);
+  // The way back is the reciprocal.
+  const test::RetargetRun back = run_retarget(target, run.motion, ref, with_root(RootMode::Kind::kLegRatio));
+  EXPECT_NEAR(run.plan.stride_ratio * back.plan.stride_ratio, 1.0, 1e-12);
+}
+
+// A translated joint below the root (a 6-channel rig's) keeps its place on the body: the
+// reference's vector from the root to it is scaled by the leg ratio on every axis, as a
+// shape; only the root travels by the stride (a per-axis scale would tilt that vector).
+TEST(Transfer, ATranslatedJointBelowTheRootIsPlacedFromIt) {
+  const Skeleton ref = make_humanoid();
+  ScaleSpec spec;
+  spec.entries = {{"legs", 0.5}};
+  const Skeleton target = *scale_skeleton(ref, nullptr, spec);
+  Motion clip = make_humanoid_motion(ref, 4, 20);
+  const auto nj = static_cast<size_t>(ref.num_joints());
+  const JointIndex spine = *ref.find("Spine");
+  clip.translation_animated.assign(nj, 0);
+  clip.translation_animated[static_cast<size_t>(spine)] = 1;
+  clip.joint_translations.resize(static_cast<size_t>(clip.num_frames()) * nj);
+  for (long long f = 0; f < clip.num_frames(); ++f)
+    for (JointIndex k = 0; k < ref.num_joints(); ++k)
+      clip.joint_translations[static_cast<size_t>(f) * nj + static_cast<size_t>(k)] =
+          ref.offset(k) + (k == spine ? Vec3(0.01 * double(f), 0.05, -0.02) : Vec3::Zero());
+  const test::RetargetRun run = run_retarget(ref, clip, target, with_root(RootMode::Kind::kLegRatio));
+  ASSERT_GT(std::abs(run.plan.leg_ratio - run.plan.stride_ratio), 0.05);
+  const JointIndex hips = *target.find("Hips");
+  for (long long f = 0; f < clip.num_frames(); ++f) {
+    const Vec3 want = run.plan.leg_ratio * (run.reference_poses.position(f, spine) - run.reference_poses.position(f, 0));
+    EXPECT_LE((run.poses.position(f, spine) - run.poses.position(f, hips) - want).norm(), 1e-12) << "frame " << f;
+  }
 }
 
 TEST(Transfer, EstimateGroundIgnoresAFewBadFrames) {

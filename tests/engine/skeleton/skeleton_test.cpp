@@ -164,6 +164,34 @@ TEST(Skeleton, FindsTheLegsAndTheirChainLength) {
   EXPECT_FALSE(leg_branches(*one_leg).has_value());
 }
 
+// Legs pair bone by bone, not by their totals: with one shin 2 cm longer, the spine with an
+// arm (1.124 long) is nearer the right leg's total (1.114) than the left leg is (1.094), as
+// CMU's spine was with its legs scaled x0.8; only the legs mirror each other.
+TEST(Skeleton, LegsPairBoneByBoneNotByTotalLength) {
+  SkeletonDesc d;
+  d.joints = {
+      {"Hips", "", Vec3(0, 1, 0), {}},
+      {"Spine", "Hips", Vec3(0, 0.1, 0), {}},
+      {"Chest", "Spine", Vec3(0, 0.1, 0), {}},
+      {"Shoulder", "Chest", Vec3(-0.1, 0.2, 0), {}},
+      {"Arm", "Shoulder", Vec3(-0.3, 0, 0), {}},
+      {"Hand", "Arm", Vec3(-0.3, 0, 0), Vec3(-0.1, 0, 0)},
+      {"LeftUpLeg", "Hips", Vec3(0.1, -0.05, 0), {}},
+      {"LeftLeg", "LeftUpLeg", Vec3(0, -0.45, 0), {}},
+      {"LeftFoot", "LeftLeg", Vec3(0, -0.42, 0), Vec3(0, -0.05, 0.1)},
+      {"RightUpLeg", "Hips", Vec3(-0.1, -0.05, 0), {}},
+      {"RightLeg", "RightUpLeg", Vec3(0, -0.47, 0), {}},
+      {"RightFoot", "RightLeg", Vec3(0, -0.42, 0), Vec3(0, -0.05, 0.1)},
+  };
+  Result<Skeleton> s = build_skeleton(d);
+  ASSERT_TRUE(s.ok()) << s.status().to_string();
+  const auto legs = leg_branches(*s);
+  ASSERT_TRUE(legs.has_value());
+  EXPECT_EQ(s->joint_name((*legs)[0]), "LeftUpLeg");
+  EXPECT_EQ(s->joint_name((*legs)[1]), "RightUpLeg");
+  EXPECT_TRUE(rest_pose_stands(*s));
+}
+
 TEST(Skeleton, LegLengthOfARestPoseThatDoesNotStand) {
   Result<Skeleton> standing = build_skeleton(small_humanoid());
   Result<Skeleton> lying = build_skeleton(lying_humanoid());

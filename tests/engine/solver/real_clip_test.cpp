@@ -370,11 +370,13 @@ INSTANTIATE_TEST_SUITE_P(LegsAndMode, WalkContactsConvergence,
 
 // The frame the issue measured (legs x1.2, frame 13, soft mode; plants on LeftFoot and
 // LeftToeBase, floors on both feet), the leg near full stretch. Plain Gauss-Newton from
-// the transfer creeps to its 100-iteration limit and stops higher (E 0.40506); the limb
-// start (limb_start.h) reaches E 0.40440 in a few Newton steps, and the plain solver started
+// the transfer creeps to its 100-iteration limit and stops higher (E 0.47369); the limb
+// start (limb_start.h) reaches E 0.47324 in a few Newton steps, and the plain solver started
 // there and run to a far tighter tolerance finds nothing lower. (Before detected plants
 // were trimmed where the reference's foot leaves, this frame's ankle anchor was lifted into
-// the straight leg's reach: E 1.17054 against plain's 1.1801 in 28 iterations.)
+// the straight leg's reach: E 1.17054 against plain's 1.1801 in 28 iterations; before the
+// root's travel followed the thigh and shin (x1.2 here, not the pelvis heights' 1.17),
+// E 0.40440 against plain's 0.40506.)
 TEST(WalkContactsFrame13, SoftPlantConvergesInAFewIterations) {
   WalkContacts w;
   ASSERT_TRUE(w.load(1.2));
@@ -409,7 +411,7 @@ TEST(WalkContactsFrame13, SoftPlantConvergesInAFewIterations) {
             << " iterations, joints moved <= " << moved * 180 / std::numbers::pi << " deg\n";
   EXPECT_TRUE(r.converged);
   EXPECT_LE(r.iterations, 10);
-  EXPECT_LE(r.final_cost, 0.4045);
+  EXPECT_LE(r.final_cost, 0.4735);
   EXPECT_LT(r.final_cost, plain.final_cost - 3e-4);
   EXPECT_GE(plain.iterations, 30);
   EXPECT_LE(r.final_cost - polished.final_cost, 1e-8 * polished.final_cost);

@@ -38,6 +38,23 @@ std::vector<double> rest_clearances(const Skeleton& s, Axis up) {
   return out;
 }
 
+std::vector<double> pose_clearances(const Skeleton& s, std::span<const Quat> global_rotations, Axis up) {
+  const int a = axis_index(up);
+  const auto n = static_cast<size_t>(s.num_joints());
+  std::vector<Vec3> x(n);
+  double lowest = INFINITY;
+  for (JointIndex j = 0; j < s.num_joints(); ++j) {
+    const JointIndex p = s.parent(j);
+    const auto ju = static_cast<size_t>(j);
+    x[ju] = p == kNoParent ? s.offset(j) : Vec3(x[static_cast<size_t>(p)] + global_rotations[static_cast<size_t>(p)] * s.offset(j));
+    lowest = std::min(lowest, x[ju][a]);
+    if (const auto& es = s.end_site(j)) lowest = std::min(lowest, (x[ju] + global_rotations[ju] * *es)[a]);
+  }
+  std::vector<double> out(n);
+  for (size_t j = 0; j < n; ++j) out[j] = x[j][a] - lowest;
+  return out;
+}
+
 std::span<const FrameTerm> ClipConstraints::terms(long long frame) const {
   if (frame < 0 || frame >= num_frames()) return {};
   const size_t b = frame_begin_[static_cast<size_t>(frame)];
@@ -83,6 +100,10 @@ Status check_context(const ConstraintContext& ctx, long long* out_frames) {
   if (!ctx.reference_of_target.empty() && ctx.reference_of_target.size() != jt)
     return error(ErrorCode::kInvalidArgument, "constraint context: reference_of_target: size " +
                                                   std::to_string(ctx.reference_of_target.size()) +
+                                                  ", need " + std::to_string(jt) + " (target joints)");
+  if (!ctx.standing_rotations.empty() && ctx.standing_rotations.size() != jt)
+    return error(ErrorCode::kInvalidArgument, "constraint context: standing_rotations: size " +
+                                                  std::to_string(ctx.standing_rotations.size()) +
                                                   ", need " + std::to_string(jt) + " (target joints)");
   if (ctx.blend_frames < 0)
     return error(ErrorCode::kInvalidArgument,
@@ -590,7 +611,9 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& re
   const Poses& unc = *ctx.unconstrained_target;
   const int up = axis_index(ctx.up_axis);
   const Vec3 up_dir = Vec3::Unit(up);
-  const std::vector<double> clearance = rest_clearances(target, ctx.up_axis);
+  const std::vector<double> clearance = ctx.standing_rotations.empty()
+                                            ? rest_clearances(target, ctx.up_axis)
+                                            : pose_clearances(target, ctx.standing_rotations, ctx.up_axis);
   const int blend = effective_blend_frames(ctx.blend_frames, ctx.blend_seconds, ctx.fps);
 
   for (size_t ci = 0; ci < requested.size(); ++ci)

@@ -13,7 +13,8 @@
 //   plant  one point for the whole span (the anchor), in the target's own proportions:
 //          the mean unconstrained position over [first, last], its vertical component raised
 //          to at least floor_height + the joint's rest clearance (its rest height above the
-//          skeleton's lowest rest point, end sites included). Not forced down to exactly
+//          skeleton's lowest rest point, end sites included; in the context's standing pose
+//          when it has one). Not forced down to exactly
 //          floor + clearance: that is unreachable when the capture's stance holds the joint
 //          higher than the rest pose does (a straight leg cannot push the ankle lower), and
 //          on a sloped capture floor.
@@ -89,6 +90,11 @@ struct ConstraintContext {
   // puts it (RootMap::scale / shape_scale): a touch meeting at the reference's midpoint
   // meets where the body travelled to.
   Vec3 reference_placement = Vec3::Ones();
+  // [J_target] global rotations of the target standing (target world), whose heights give
+  // the clearances (pose_clearances), or empty: the rest pose's (rest_clearances). For a
+  // target whose rest pose lies along +X (LAFAN1's), where rest heights say nothing of
+  // how high an ankle stands (RetargetPlan::target_standing_rotations).
+  std::span<const Quat> standing_rotations;
   double floor_height = 0;
   Axis up_axis = Axis::kY;
   int blend_frames = 5;
@@ -141,5 +147,7 @@ class ClipConstraints {
 // Height of every joint's rest position above the skeleton's lowest rest point (joints
 // and end sites) along `up`: the clearance a planted / floored joint keeps.
 std::vector<double> rest_clearances(const Skeleton& skeleton, Axis up);
+// The same in the pose of `global_rotations` [J] (the root at its offset).
+std::vector<double> pose_clearances(const Skeleton& skeleton, std::span<const Quat> global_rotations, Axis up);
 
 }  // namespace motionmill

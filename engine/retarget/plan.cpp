@@ -229,6 +229,22 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
   return plan;
 }
 
+std::span<const Quat> target_standing_rotations(const RetargetPlan& plan) {
+  if (plan.target == nullptr || rest_pose_stands(*plan.target)) return {};
+  const Skeleton& t = *plan.target;
+  const auto n = static_cast<size_t>(t.num_joints());
+  if (plan.retarget_pose_global.size() != n) return {};
+  std::vector<Vec3> x(n);
+  for (JointIndex j = 0; j < t.num_joints(); ++j) {
+    const JointIndex p = t.parent(j);
+    x[static_cast<size_t>(j)] =
+        p == kNoParent ? t.offset(j)
+                       : Vec3(x[static_cast<size_t>(p)] + plan.retarget_pose_global[static_cast<size_t>(p)] * t.offset(j));
+  }
+  if (!measure_stance(t, x, plan.retarget_pose_global, up_vector(t.up_axis())).standing) return {};
+  return plan.retarget_pose_global;
+}
+
 std::vector<std::uint8_t> translated_target_joints(const RetargetPlan& plan, const Motion& reference) {
   std::vector<std::uint8_t> out = plan.target_translated;
   const size_t num_ref = static_cast<size_t>(plan.reference->num_joints());

@@ -34,6 +34,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "engine/core/result.h"
@@ -119,6 +120,12 @@ struct ThighShin {
 };
 std::optional<ThighShin> thigh_shin_lengths(const Skeleton& reference, const Skeleton& target,
                                             const JointMapping& mapping);
+
+// [J_target] the target's retarget pose (retarget_pose_global) when the target's rest pose
+// does not stand (rest_pose_stands: LAFAN1's lies along +X) and that pose does (measure_stance),
+// else empty: the pose whose heights say how high the target's joints stand, for the
+// clearances of foot contacts (ConstraintContext::standing_rotations).
+std::span<const Quat> target_standing_rotations(const RetargetPlan& plan);
 
 // [J_target]: plan.target_translated, plus the joints whose mapped reference joint has an
 // animated translation in `reference` (a motion on plan.reference).

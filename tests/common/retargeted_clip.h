@@ -88,6 +88,7 @@ struct RetargetedClip {
     ctx.reference_of_target = plan.mapping.reference_of_target;
     ctx.reference_mapped_positions = mapped;
     ctx.reference_placement = placement;
+    ctx.standing_rotations = target_standing_rotations(plan);
     ctx.floor_height = target_floor;
     ctx.up_axis = target.up_axis();
     ctx.fps = data.motion.fps;

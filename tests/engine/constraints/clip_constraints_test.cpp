@@ -131,6 +131,37 @@ TEST(ClipConstraints, PlantHoldsTheMeanHorizontalPositionAtRestClearance) {
   EXPECT_NEAR(clear[3], 0.05, 1e-12);
 }
 
+// A body whose rest lies along +X (the fixture's offsets turned a quarter about z) stands
+// in the pose whose global rotations turn them back: its clearances there are the standing
+// body's rest clearances, and a context with that pose puts a plant at them. Its own rest
+// heights say nothing: the toe lies above the foot.
+TEST(ClipConstraints, ClearancesOfALyingRestComeFromItsStandingPose) {
+  Fixture fx;
+  const Quat turn(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ()));
+  SkeletonDesc d = fx.s.to_desc();
+  for (JointDesc& j : d.joints) {
+    j.offset = turn * j.offset;
+    if (j.end_site) j.end_site = turn * *j.end_site;
+  }
+  const Skeleton lying = std::move(build_skeleton(d)).value();
+  const std::vector<Quat> standing(static_cast<size_t>(lying.num_joints()), turn.conjugate());
+  const std::vector<double> want = rest_clearances(fx.s, Axis::kY);
+  const std::vector<double> got = pose_clearances(lying, standing, Axis::kY);
+  const std::vector<double> lying_rest = rest_clearances(lying, Axis::kY);
+  for (size_t j = 0; j < want.size(); ++j) EXPECT_NEAR(got[j], want[j], 1e-12) << j;
+  EXPECT_GT(std::abs(lying_rest[2] - want[2]), 0.05);
+  // The plant of the fixture's test above, on the same poses, with the standing pose given.
+  fx.ctx.target = &lying;
+  fx.ctx.floor_height = 0.25;
+  fx.ctx.standing_rotations = standing;
+  Result<ClipConstraints> cc = ClipConstraints::build({plant_span(2, 5, 15)}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  EXPECT_NEAR(cc->terms(10)[0].target.y(), 0.25 + 0.1, 1e-12);
+  // A pose of the wrong size is an error, not a read past its end.
+  fx.ctx.standing_rotations = std::span<const Quat>(standing).first(3);
+  EXPECT_FALSE(ClipConstraints::build({plant_span(2, 5, 15)}, fx.ctx).ok());
+}
+
 TEST(ClipConstraints, RampsLastAtLeastBlendSecondsAtHighFrameRates) {
   EXPECT_EQ(effective_blend_frames(5, 0.1, 30), 5);
   EXPECT_EQ(effective_blend_frames(5, 0.1, 120), 12);

@@ -227,6 +227,36 @@ TEST(CliRetarget, CrossRigOntoAnotherBvhKeepsBoneLengths) {
   EXPECT_LT(worst, 1e-4 * skeleton_height(*target));
 }
 
+// Foot contacts onto a target whose rest pose lies along +X (LAFAN1's layout): the joints'
+// clearances come from the target standing (its retarget pose), not from the rest heights,
+// where ankles and toes lie level with the hips. From the rest the toes were held 6 cm
+// above the floor against their ankles' plants: the CMU walk's floor residual was 0.25 and
+// its jitter_ratio 2.4, the running clip's 1.6 and 24 (onto Mixamo's standing layout: 1.8).
+TEST(CliRetarget, FootContactsOnALyingRestTargetUseItsStandingHeights) {
+  TempDir dir;
+  const std::string config = dir / "feet.toml";
+  std::ofstream(config) << "[contacts]\nfeet = true\n";
+  for (const auto& [clip_name, jitter] : {std::pair<std::string, double>{"cmu_12_01_walk_cgspeed", 1.5},
+                                          {"meta27_running", 2.5}}) {
+    const std::string out = dir / (clip_name + ".h5");
+    const std::vector<std::string> args = {"retarget",     data_path("bvh/" + clip_name + ".bvh"),
+                                           "-o",           out,
+                                           "--target-skeleton", data_path("skeletons/lafan1_layout.toml"),
+                                           "--config",     config};
+    const CliResult r = run_cli(args);
+    ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+    Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+    ASSERT_TRUE(reader.ok());
+    Result<io::ClipRecord> clip = reader->read_clip(clip_name);
+    ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+    EXPECT_GT(metric(*clip, "constrained_frames"), 100) << clip_name;
+    EXPECT_LE(metric(*clip, "jitter_ratio"), jitter) << clip_name;
+    // 0.2% of the body's 175 cm (the running toes, soft mode, 0.26: the layout's toes have
+    // no end site, so a toe pitched below its standing height meets the floor at once).
+    EXPECT_LE(metric(*clip, "max_floor_penetration"), 0.35) << clip_name << " (centimetres)";
+  }
+}
+
 // The same two files without rigs: each side's names are recognised as a shipped preset's
 // (cmu_adcmu, cmu), so the run pairs the bodies as the explicit rigs do, to the bit, and
 // says so. Joint names alone would pair the adcmu "LeftShoulder" (an upper arm) with the

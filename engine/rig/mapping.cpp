@@ -4,6 +4,8 @@
 #include <cctype>
 #include <unordered_map>
 
+#include "engine/skeleton/measure.h"
+
 namespace motionmill {
 
 int JointMapping::num_mapped() const {
@@ -17,6 +19,37 @@ JointIndex JointMapping::mapped_ancestor(const Skeleton& target, JointIndex targ
   }
   return kNoParent;
 }
+
+namespace {
+
+// A mapped target root with mapped joints below it is left out when, over each body's
+// leg, its rest distance to each of them differs from the reference pair's by more than a
+// quarter of a leg: sst20's moving "root" sits on its hips (the pelvis at offset 0) and
+// Unreal's static "root" on the floor, a pelvis height below its pelvis, so pairing the
+// two through the "Root" key both presets have put the static root on the hips and the
+// whole body a pelvis height up in the air (and the other way, the hips on the floor).
+// Unmapped, the target's topmost mapped joint carries the body's place (plan.h).
+void leave_out_a_root_at_another_place(const Skeleton& reference, const Skeleton& target, JointMapping& m) {
+  if (target.num_joints() == 0 || !m.is_mapped(0)) return;
+  const double target_leg = leg_chain_length(target), reference_leg = leg_chain_length(reference);
+  if (!(target_leg > 0.0) || !(reference_leg > 0.0)) return;
+  const std::vector<Vec3> t_rest = target.rest_positions(), r_rest = reference.rest_positions();
+  const auto r0 = static_cast<size_t>(m.reference_of_target[0]);
+  int below = 0;
+  for (JointIndex d = 1; d < target.num_joints(); ++d) {
+    if (!m.is_mapped(d) || m.mapped_ancestor(target, d) != 0) continue;
+    const auto rd = static_cast<size_t>(m.reference_of_target[static_cast<size_t>(d)]);
+    const double t = (t_rest[static_cast<size_t>(d)] - t_rest[0]).norm() / target_leg;
+    const double r = (r_rest[rd] - r_rest[r0]).norm() / reference_leg;
+    if (std::abs(t - r) <= 0.25) return;  // one joint below sits where the reference's does
+    ++below;
+  }
+  if (below == 0) return;
+  m.reference_of_target[0] = kNoParent;
+  m.canonical_of_target[0].clear();
+}
+
+}  // namespace
 
 int edit_distance(std::string_view a, std::string_view b) {
   // Case-insensitive Damerau-Levenshtein (optimal string alignment): an adjacent swap
@@ -135,6 +168,7 @@ Result<JointMapping> map_joints(const Skeleton& reference, const Rig* reference_
     m.reference_of_target[static_cast<size_t>(t)] = it->second;
     m.canonical_of_target[static_cast<size_t>(t)] = key;
   }
+  leave_out_a_root_at_another_place(reference, target, m);
   const auto describe = [](const Skeleton& s, const Rig* rig) {
     return "\"" + s.name() + "\"" + (rig ? " (rig \"" + rig->name + "\")" : std::string(" (joint names)"));
   };

@@ -18,6 +18,9 @@
 //     descendant of the reference joint mapped to the target joint's nearest mapped
 //     ancestor (the two trees would be paired inconsistently).
 // A target joint reached by two keys keeps the first (rig order).
+// A mapped target root whose rest distance to every mapped joint below it differs from the
+// reference pair's by over a quarter of a leg (each body's leg_chain_length) is left
+// unmapped: one root on the hips, the other on the floor (sst20's and Unreal's "root").
 
 #include <span>
 #include <string>

@@ -43,6 +43,32 @@ TEST(MapJoints, NoRigsPairsIdenticalNames) {
   EXPECT_EQ(m->num_mapped(), a.num_joints());
 }
 
+// Two bodies with a joint "Root" above "Hips": on one it sits on the floor (Unreal's static
+// root), on the other on the hips (sst20's moving root, the pelvis at offset 0). Paired,
+// the floor root would be put on the hips and the body a pelvis height up; it is left
+// unmapped either way round, and the pelvis carries the body. Two bodies whose roots sit
+// alike keep the pair.
+TEST(MapJoints, ARootOnTheFloorDoesNotFollowARootOnTheHips) {
+  const Skeleton floor_root = test::make_humanoid(true);
+  SkeletonDesc d = test::humanoid_desc(true);
+  d.joints[0].offset = Vec3(0, 0.93, 0);
+  d.joints[1].offset = Vec3::Zero();
+  const Skeleton hips_root = test::build_or_die(d);
+  for (const auto& [reference, target] : {std::pair{&hips_root, &floor_root}, std::pair{&floor_root, &hips_root}}) {
+    Result<JointMapping> m = map_joints(*reference, nullptr, *target, nullptr);
+    ASSERT_TRUE(m.ok()) << m.status().to_string();
+    EXPECT_FALSE(m->is_mapped(0)) << "onto " << target->name();
+    EXPECT_EQ(m->canonical_of_target[0], "");
+    EXPECT_EQ(m->reference_of_target[1], 1);  // Hips
+    EXPECT_EQ(m->num_mapped(), target->num_joints() - 1);
+  }
+  for (const Skeleton* body : {&hips_root, &floor_root}) {
+    Result<JointMapping> m = map_joints(*body, nullptr, *body, nullptr);
+    ASSERT_TRUE(m.ok());
+    EXPECT_EQ(m->reference_of_target[0], 0) << body->name();
+  }
+}
+
 TEST(MapJoints, OneRigUsesTheOtherSidesNames) {
   const Skeleton cmu = make_cmu_like(), human = test::make_humanoid();
   const Rig rig = cmu_rig();

@@ -227,6 +227,38 @@ TEST(CliRetarget, CrossRigOntoAnotherBvhKeepsBoneLengths) {
   EXPECT_LT(worst, 1e-4 * skeleton_height(*target));
 }
 
+// sst20's moving "root" (on its hips) and Unreal's static "root" (on the floor) share the
+// presets' "Root" key. Paired, the mannequin's root followed the hips and its pelvis stood
+// a pelvis height above them: the body walked 95 cm up in the air. Unpaired, the root
+// stays on the floor, the pelvis carries the body and the feet touch the floor.
+TEST(CliRetarget, AStaticFloorRootDoesNotFollowAMovingHipRoot) {
+  TempDir dir;
+  const std::string out = dir / "sst20_ue.h5";
+  const std::vector<std::string> args = {"retarget", data_path("bvh/sst20_walk_circle_padded_names.bvh"), "-o", out,
+                                         "--target-skeleton", data_path("skeletons/ue_mannequin_layout.toml")};
+  const CliResult r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+  ASSERT_TRUE(reader.ok());
+  Result<io::ClipRecord> clip = reader->read_clip("sst20_walk_circle_padded_names");
+  ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+  Result<Skeleton> target = reader->read_skeleton(clip->skeleton);
+  ASSERT_TRUE(target.ok());
+  ASSERT_EQ(target->joint_name(0), "root");
+  const int J = target->num_joints();
+  std::vector<double> lowest;
+  long long root_moved = 0;
+  for (long long f = 0; f < clip->motion.num_frames(); ++f) {
+    root_moved += clip->positions[static_cast<size_t>(f * J)].norm() > 1e-6 ? 1 : 0;
+    double low = INFINITY;
+    for (int j = 0; j < J; ++j) low = std::min(low, double(clip->positions[static_cast<size_t>(f * J + j)].z()));
+    lowest.push_back(low);
+  }
+  EXPECT_EQ(root_moved, 0) << "frames whose root left the origin";
+  std::nth_element(lowest.begin(), lowest.begin() + static_cast<long>(lowest.size() / 2), lowest.end());
+  EXPECT_LT(std::abs(lowest[lowest.size() / 2]), 2.0) << "centimetres: the median frame's lowest joint";
+}
+
 // Foot contacts onto a target whose rest pose lies along +X (LAFAN1's layout): the joints'
 // clearances come from the target standing (its retarget pose), not from the rest heights,
 // where ankles and toes lie level with the hips. From the rest the toes were held 6 cm

@@ -51,6 +51,30 @@ std::optional<double> chain_length(const Skeleton& s, JointIndex top, JointIndex
   return length;
 }
 
+// leg_length of a rest pose that stands: along the skeleton's up axis, or else along the
+// axis its rest stands on (guess_up_axis of the rest, pointing the positive way, with the
+// head above the pelvis): a Z-up capture whose rest stands along +Y, the root turning it
+// upright on every frame (pybvh's 60-joint test file), measured its legs by bone lengths,
+// feet and all, 9% over its standing height, and every target sank 25 cm into the floor.
+// nullopt when the rest stands along no axis (LAFAN1's lies along +X, head and feet alike).
+std::optional<double> standing_rest_leg(const Skeleton& s) {
+  if (rest_pose_stands(s)) return leg_length(s);
+  const UpAxisGuess rest_up = guess_up_axis(s);
+  if (!rest_up.confident || rest_up.sign < 0 || rest_up.axis == s.up_axis()) return std::nullopt;
+  SkeletonDesc desc = s.to_desc();
+  desc.up_axis = rest_up.axis;
+  Result<Skeleton> turned = build_skeleton(desc);
+  if (!turned.ok() || !rest_pose_stands(*turned)) return std::nullopt;
+  const std::vector<Vec3> rest = turned->rest_positions();
+  const int a = axis_index(rest_up.axis);
+  double top = -INFINITY;
+  for (const Vec3& x : rest) top = std::max(top, x[a]);
+  const double pelvis = rest[static_cast<size_t>(pelvis_joint(*turned))][a];
+  const double leg = leg_length(*turned);
+  if (!(top - pelvis >= 0.25 * leg)) return std::nullopt;
+  return leg;
+}
+
 }  // namespace
 
 std::optional<ThighShin> thigh_shin_lengths(const Skeleton& reference, const Skeleton& target,
@@ -211,13 +235,15 @@ Result<RetargetPlan> build_plan(const Skeleton& reference, const Skeleton& targe
     // as some exporters keep it) the legs' bone lengths.
     // A reference whose rest is one of its frames and does not stand is measured where its
     // motion stands.
-    const bool rest_stands = rest_pose_stands(reference);
-    const std::optional<double> posed = options.reference_rest_is_a_frame && reference_motion != nullptr && !rest_stands
+    // A rest pose standing along another axis than the motion's up is measured along it.
+    const std::optional<double> ref_rest = standing_rest_leg(reference);
+    const std::optional<double> posed = options.reference_rest_is_a_frame && reference_motion != nullptr && !ref_rest
                                             ? standing_height_over_motion(reference, *reference_motion)
                                             : std::nullopt;
-    const bool heights = (rest_stands || posed.has_value()) && rest_pose_stands(target);
-    const double ref_leg = !heights ? leg_chain_length(reference) : posed ? *posed : leg_length(reference);
-    const double tgt_leg = heights ? leg_length(target) : leg_chain_length(target);
+    const std::optional<double> tgt_rest = standing_rest_leg(target);
+    const bool heights = (ref_rest || posed) && tgt_rest;
+    const double ref_leg = !heights ? leg_chain_length(reference) : ref_rest ? *ref_rest : *posed;
+    const double tgt_leg = heights ? *tgt_rest : leg_chain_length(target);
     if (!(ref_leg > 0.0) || !(tgt_leg > 0.0) || !std::isfinite(ref_leg) || !std::isfinite(tgt_leg))
       return error(ErrorCode::kBadStructure, "root translation \"leg_ratio\": leg length of reference \"" +
                                                  reference.name() + "\" or target \"" + target.name() +

@@ -328,6 +328,24 @@ TEST(Transfer, ATranslatedJointBelowTheRootIsPlacedFromIt) {
   }
 }
 
+// A Z-up capture whose rest pose stands along +Y (its root turns it upright on every frame)
+// is measured standing along +Y, as its Y-up twin is; by bone lengths (feet, toes and hip
+// offsets counted as leg) the legs x0.5 body got another ratio.
+TEST(Transfer, ARestStandingAlongAnotherAxisIsMeasuredAlongIt) {
+  SkeletonDesc desc = test::humanoid_desc();
+  desc.up_axis = Axis::kZ;
+  const Skeleton z_up = test::build_or_die(desc);
+  ASSERT_FALSE(rest_pose_stands(z_up));
+  ScaleSpec spec;
+  spec.entries = {{"legs", 0.5}};
+  const Skeleton y_up = make_humanoid();
+  const Skeleton target = *scale_skeleton(y_up, nullptr, spec);
+  const Motion clip = make_humanoid_motion(z_up, 3, 10);
+  const test::RetargetRun run = run_retarget(z_up, clip, target, with_root(RootMode::Kind::kLegRatio));
+  EXPECT_NEAR(run.plan.leg_ratio, leg_length(target) / leg_length(y_up), 1e-12);
+  EXPECT_GT(std::abs(run.plan.leg_ratio - leg_chain_length(target) / leg_chain_length(y_up)), 0.01);
+}
+
 TEST(Transfer, EstimateGroundIgnoresAFewBadFrames) {
   const Skeleton ref = make_humanoid();
   Motion clip = make_rest_motion(ref, 200, 30.0);

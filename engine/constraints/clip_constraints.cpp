@@ -325,6 +325,49 @@ void trim_detected_plants(std::vector<Constraint>& cs, const ConstraintContext& 
   }
 }
 
+// The clearance a floor term keeps for each joint: its standing clearance, times how far
+// the reference's own joint dips below its planted height over the clip (the 1st
+// percentile of its height above the floor over the median of its heights on its plants'
+// frames, at most 1). An ankle sits lower at heel strike, the toes up, than standing flat,
+// and a rig without a heel joint has no point of the foot that shows it: held at its
+// standing clearance on every frame, the ankle of the CMU walk on the Unreal and Xsens
+// layouts was pushed 0.5 up at each heel strike against its plant, and a walk on its own
+// Xsens body (a BVH motionmill wrote) jittered 38x. (Scaling each frame's level by that
+// frame's dip instead held planted ankles above a reference planted lower than its rest
+// clearance: residuals 0.24-0.37 against 0.02-0.07.) Joints without a plant or a mapped
+// reference joint keep their standing clearance.
+std::vector<double> floor_clearances(const std::vector<double>& clearance, const std::vector<Constraint>& cs,
+                                     const ConstraintContext& ctx) {
+  std::vector<double> out = clearance;
+  if (ctx.reference == nullptr || ctx.reference_of_target.empty()) return out;
+  const auto nr = static_cast<size_t>(ctx.reference->num_joints);
+  if (nr == 0 || ctx.reference_mapped_positions.size() % nr != 0) return out;
+  const auto frames = static_cast<long long>(ctx.reference_mapped_positions.size() / nr);
+  const int up = axis_index(ctx.up_axis);
+  for (size_t j = 0; j < out.size(); ++j) {
+    const JointIndex r = ctx.reference_of_target[j];
+    if (r == kNoParent || !(clearance[j] > 0)) continue;
+    const auto height = [&](long long f) {
+      return ctx.reference_mapped_positions[static_cast<size_t>(f) * nr + static_cast<size_t>(r)][up] - ctx.floor_height;
+    };
+    std::vector<double> planted;
+    for (const Constraint& c : cs) {
+      if (c.type != ConstraintType::kPlant || c.weight <= 0 || c.joints[0] != static_cast<JointIndex>(j)) continue;
+      for (long long f = c.first; f <= std::min(c.last, frames - 1); ++f) planted.push_back(height(f));
+    }
+    if (planted.empty()) continue;
+    std::nth_element(planted.begin(), planted.begin() + static_cast<long>(planted.size() / 2), planted.end());
+    const double stance = planted[planted.size() / 2];
+    if (!(stance > 0)) continue;
+    std::vector<double> heights(static_cast<size_t>(frames));
+    for (long long f = 0; f < frames; ++f) heights[static_cast<size_t>(f)] = height(f);
+    const auto low = heights.begin() + static_cast<long>((heights.size() - 1) / 100);
+    std::nth_element(heights.begin(), low, heights.end());
+    out[j] = clearance[j] * std::clamp(*low / stance, 0.0, 1.0);
+  }
+  return out;
+}
+
 // Anchors of every plant (zero for other types): means lifted to the floor level, then
 // overlapping parent/child plants (ankle + toe) made one rigid foot pose (header).
 std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const ConstraintContext& ctx,
@@ -628,6 +671,7 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& re
   out.blend_frames_ = blend;
   std::vector<size_t> partner;
   out.anchors_ = plant_anchors(constraints, ctx, clearance, partner);
+  const std::vector<double> floor_clearance = floor_clearances(clearance, constraints, ctx);
   // Foot joints: those with a plant or a floor; their terms move the leg only.
   std::vector<std::uint8_t> foot_joint(static_cast<size_t>(target.num_joints()), 0);
   for (const Constraint& c : constraints)
@@ -699,7 +743,7 @@ Result<ClipConstraints> ClipConstraints::build(const std::vector<Constraint>& re
           t.joint = j0;
           t.chain_root = chain_root[static_cast<size_t>(j0)];
           t.normal = up_dir;
-          t.level = ctx.floor_height + clearance[static_cast<size_t>(j0)];
+          t.level = ctx.floor_height + floor_clearance[static_cast<size_t>(j0)];
           list.add(f, t);
           break;
         case ConstraintType::kTouch: {

@@ -54,6 +54,13 @@ Constraint plant_span(JointIndex joint, long long first, long long last) {
   return c;
 }
 
+// A floor under `joint` over frames [first, last].
+Constraint floor_span(JointIndex joint, long long first, long long last) {
+  Constraint c = plant_span(joint, first, last);
+  c.type = ConstraintType::kFloor;
+  return c;
+}
+
 // A touch of joints a and b over frames [first, last].
 Constraint touch_span(JointIndex a, JointIndex b, long long first, long long last) {
   Constraint c;
@@ -160,6 +167,28 @@ TEST(ClipConstraints, ClearancesOfALyingRestComeFromItsStandingPose) {
   // A pose of the wrong size is an error, not a read past its end.
   fx.ctx.standing_rotations = std::span<const Quat>(standing).first(3);
   EXPECT_FALSE(ClipConstraints::build({plant_span(2, 5, 15)}, fx.ctx).ok());
+}
+
+// A floor term keeps the joint's standing clearance times how far the reference's own
+// joint dips below its planted height (an ankle at heel strike): the fixture's l_foot is
+// planted at 0.1 above the floor on frames 5-15 and dips to 0.06 once, so its floor level
+// is 0.06, not its rest clearance 0.1 (which pushed ankles up against their plants).
+TEST(ClipConstraints, AFloorLetsAJointDipAsTheReferenceJointDoes) {
+  Fixture fx;
+  std::vector<Vec3> mapped(fx.poses.positions.begin(), fx.poses.positions.end());
+  const auto nj = static_cast<size_t>(fx.s.num_joints());
+  mapped[30 * nj + 2].y() = 0.06;
+  fx.ctx.reference_mapped_positions = mapped;
+  const Constraint floor = floor_span(2, 0, 39);
+  Result<ClipConstraints> alone = ClipConstraints::build({floor}, fx.ctx);
+  ASSERT_TRUE(alone.ok()) << alone.status().to_string();
+  EXPECT_NEAR(alone->terms(20)[0].level, 0.1, 1e-12) << "no plant: the standing clearance";
+  Result<ClipConstraints> cc = ClipConstraints::build({plant_span(2, 5, 15), floor}, fx.ctx);
+  ASSERT_TRUE(cc.ok()) << cc.status().to_string();
+  ASSERT_EQ(cc->terms(20).size(), 1u);
+  EXPECT_EQ(cc->terms(20)[0].kind, TermKind::kAbove);
+  EXPECT_NEAR(cc->terms(20)[0].level, 0.06, 1e-12);
+  EXPECT_NEAR(cc->terms(10).back().level, 0.06, 1e-12);
 }
 
 TEST(ClipConstraints, RampsLastAtLeastBlendSecondsAtHighFrameRates) {

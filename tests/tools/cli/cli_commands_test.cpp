@@ -289,6 +289,30 @@ TEST(CliRetarget, FootContactsOnALyingRestTargetUseItsStandingHeights) {
   }
 }
 
+// Feet contacts of the CMU walk on the Unreal and Xsens layouts, whose ankles sit 8-10 cm
+// over their lowest rest point: the ankles' floors used to hold them at that clearance on
+// every frame, 0.50 / 0.55 cm above where the heel strikes put them, against their plants
+// (jitter_ratio 2.98 / 3.33). They now dip as the reference's ankles do.
+TEST(CliRetarget, FootContactsLetTheAnkleDipAtHeelStrike) {
+  TempDir dir;
+  const std::string config = dir / "feet.toml";
+  std::ofstream(config) << "[contacts]\nfeet = true\n";
+  for (const std::string layout : {"ue_mannequin_layout", "xsens_mvn_layout"}) {
+    const std::string out = dir / (layout + ".h5");
+    const std::vector<std::string> args = {"retarget", data_path("bvh/cmu_12_01_walk_cgspeed.bvh"), "-o", out,
+                                           "--target-skeleton", data_path("skeletons/" + layout + ".toml"),
+                                           "--config", config};
+    const CliResult r = run_cli(args);
+    ASSERT_EQ(r.exit_code, 0) << describe(args, r);
+    Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+    ASSERT_TRUE(reader.ok());
+    Result<io::ClipRecord> clip = reader->read_clip("cmu_12_01_walk_cgspeed");
+    ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+    EXPECT_LE(metric(*clip, "max_floor_penetration"), 0.1) << layout << " (centimetres)";
+    EXPECT_LE(metric(*clip, "jitter_ratio"), 2.6) << layout;
+  }
+}
+
 // The same two files without rigs: each side's names are recognised as a shipped preset's
 // (cmu_adcmu, cmu), so the run pairs the bodies as the explicit rigs do, to the bit, and
 // says so. Joint names alone would pair the adcmu "LeftShoulder" (an upper arm) with the

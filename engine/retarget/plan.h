@@ -90,8 +90,9 @@ struct RetargetPlan {
   // frame (the joints between k and d keep their rest shape relative to k).
   std::vector<JointIndex> swing_child;
   std::vector<Vec3> swing_bone;
-  // Target over reference leg: leg_length of each when both rest poses stand
-  // (rest_pose_stands), else leg_chain_length of each. Scales the root's height above the
+  // Target over reference leg: leg_length of each when both rest poses stand (along the
+  // up axis, or along the axis the rest stands on when that differs: a Z-up capture whose
+  // rest stands along +Y), else leg_chain_length of each. Scales the root's height above the
   // floor (root mode leg_ratio), and distances taken from the reference (a touch's).
   double leg_ratio = 1;
   // Target over reference thigh + shin (thigh_shin_lengths): scales the root's horizontal

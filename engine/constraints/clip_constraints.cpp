@@ -41,12 +41,10 @@ std::vector<double> rest_clearances(const Skeleton& s, Axis up) {
 std::vector<double> pose_clearances(const Skeleton& s, std::span<const Quat> global_rotations, Axis up) {
   const int a = axis_index(up);
   const auto n = static_cast<size_t>(s.num_joints());
-  std::vector<Vec3> x(n);
+  const std::vector<Vec3> x = positions_of_global_pose(s, global_rotations);
   double lowest = INFINITY;
   for (JointIndex j = 0; j < s.num_joints(); ++j) {
-    const JointIndex p = s.parent(j);
     const auto ju = static_cast<size_t>(j);
-    x[ju] = p == kNoParent ? s.offset(j) : Vec3(x[static_cast<size_t>(p)] + global_rotations[static_cast<size_t>(p)] * s.offset(j));
     lowest = std::min(lowest, x[ju][a]);
     if (const auto& es = s.end_site(j)) lowest = std::min(lowest, (x[ju] + global_rotations[ju] * *es)[a]);
   }

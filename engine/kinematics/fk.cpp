@@ -29,6 +29,18 @@ void forward_kinematics_frame(const Skeleton& skeleton, std::span<const Quat> lo
   }
 }
 
+std::vector<Vec3> positions_of_global_pose(const Skeleton& skeleton, std::span<const Quat> global) {
+  const auto n = static_cast<size_t>(skeleton.num_joints());
+  assert(global.size() >= n);
+  std::vector<Vec3> x(n);
+  for (JointIndex j = 0; j < skeleton.num_joints(); ++j) {
+    const JointIndex p = skeleton.parent(j);
+    const auto pu = static_cast<size_t>(p);
+    x[static_cast<size_t>(j)] = p == kNoParent ? skeleton.offset(j) : Vec3(x[pu] + global[pu] * skeleton.offset(j));
+  }
+  return x;
+}
+
 namespace {
 
 using SoaQuat4 = detail::SoaQuat<double, 4>;

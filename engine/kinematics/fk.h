@@ -21,6 +21,11 @@ void forward_kinematics_frame(const Skeleton& skeleton, std::span<const Quat> lo
                               const Vec3& root_translation, std::span<const Vec3> local_translations,
                               std::span<Quat> out_global_rotations, std::span<Vec3> out_positions);
 
+// Joint positions of a pose given by its global rotations [J] (a retarget pose, say): the
+// root at its offset, every other joint at its parent plus the parent's rotation of its
+// offset.
+std::vector<Vec3> positions_of_global_pose(const Skeleton& skeleton, std::span<const Quat> global_rotations);
+
 // Scalar reference over a frame range. Either output may be empty (not computed).
 // Rejects a range outside the motion and outputs shorter than range.count * J.
 Status forward_kinematics(const Skeleton& skeleton, const Motion& motion, FrameRange range,

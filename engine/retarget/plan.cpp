@@ -260,13 +260,7 @@ std::span<const Quat> target_standing_rotations(const RetargetPlan& plan) {
   const Skeleton& t = *plan.target;
   const auto n = static_cast<size_t>(t.num_joints());
   if (plan.retarget_pose_global.size() != n) return {};
-  std::vector<Vec3> x(n);
-  for (JointIndex j = 0; j < t.num_joints(); ++j) {
-    const JointIndex p = t.parent(j);
-    x[static_cast<size_t>(j)] =
-        p == kNoParent ? t.offset(j)
-                       : Vec3(x[static_cast<size_t>(p)] + plan.retarget_pose_global[static_cast<size_t>(p)] * t.offset(j));
-  }
+  const std::vector<Vec3> x = positions_of_global_pose(t, plan.retarget_pose_global);
   if (!measure_stance(t, x, plan.retarget_pose_global, up_vector(t.up_axis())).standing) return {};
   return plan.retarget_pose_global;
 }

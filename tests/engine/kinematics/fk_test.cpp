@@ -42,6 +42,20 @@ TEST(ForwardKinematics, RestMotionGivesRestPositions) {
       EXPECT_LE((p.position(f, j) - rest[static_cast<size_t>(j)]).norm(), 1e-14);
 }
 
+// A pose given by global rotations is the motion's FK of the local rotations they make,
+// with the root at its offset.
+TEST(ForwardKinematics, PositionsOfAGlobalPoseMatchTheMotionsFk) {
+  const Skeleton s = test::make_random_skeleton(31, 7);
+  Motion m = make_rest_motion(s, 1, 30);
+  std::mt19937_64 rng(3);
+  for (JointIndex j = 0; j < s.num_joints(); ++j) m.rotation(0, j) = so3_exp(test::random_vec(rng, 1.0));
+  m.root_translations[0] = s.offset(0);
+  const Poses p = compute_poses(s, m);
+  const std::vector<Vec3> x = positions_of_global_pose(s, p.global_rotations);
+  for (JointIndex j = 0; j < s.num_joints(); ++j)
+    EXPECT_LE((x[static_cast<size_t>(j)] - p.position(0, j)).norm(), 1e-12) << j;
+}
+
 TEST(ForwardKinematics, BatchedEqualsScalarOnRandomSkeletons) {
   for (std::uint64_t seed = 100; seed < 110; ++seed) {
     const int joints = 1 + static_cast<int>(seed % 40);

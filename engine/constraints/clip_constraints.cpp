@@ -29,13 +29,7 @@ int effective_blend_frames(int blend_frames, double blend_seconds, double fps) {
 }
 
 std::vector<double> rest_clearances(const Skeleton& s, Axis up) {
-  const int a = axis_index(up);
-  const std::vector<Vec3> pts = rest_points_with_end_sites(s);
-  double lowest = 0;
-  for (size_t i = 0; i < pts.size(); ++i) lowest = i == 0 ? pts[i][a] : std::min(lowest, pts[i][a]);
-  std::vector<double> out(static_cast<size_t>(s.num_joints()));
-  for (size_t j = 0; j < out.size(); ++j) out[j] = pts[j][a] - lowest;
-  return out;
+  return pose_clearances(s, std::vector<Quat>(static_cast<size_t>(s.num_joints()), Quat::Identity()), up);
 }
 
 std::vector<double> pose_clearances(const Skeleton& s, std::span<const Quat> global_rotations, Axis up) {

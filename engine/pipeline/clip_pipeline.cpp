@@ -408,7 +408,7 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
     ctx.reference = &*reference_poses;
     ctx.reference_of_target = plan.mapping.reference_of_target;
     ctx.reference_mapped_positions = mapped_reference;
-    ctx.reference_placement = root_map.scale.cwiseQuotient(root_map.shape_scale);
+    ctx.reference_placement = root_map.placement();
     ctx.standing_rotations = target_standing_rotations(plan);
     ctx.floor_height = root_map.target_floor;
     ctx.up_axis = target.up_axis();

@@ -60,6 +60,9 @@ struct RootMap {
   }
   // Both maps are one (bit for bit): every translated joint is placed by apply.
   bool uniform() const { return copy || scale == shape_scale; }
+  // Per axis, where apply places a point over where apply_shape puts it
+  // (ConstraintContext::reference_placement).
+  Vec3 placement() const { return uniform() ? Vec3(Vec3::Ones()) : Vec3(scale.cwiseQuotient(shape_scale)); }
 };
 RootMap make_root_map(const RetargetPlan& plan, const ClipGround& ground);
 

@@ -68,7 +68,7 @@ struct RetargetedClip {
     target_floor = root_map.target_floor;
     mapped.resize(reference_poses.positions.size());
     for (size_t i = 0; i < mapped.size(); ++i) mapped[i] = root_map.apply_shape(reference_poses.positions[i]);
-    placement = root_map.scale.cwiseQuotient(root_map.shape_scale);
+    placement = root_map.placement();
     height = skeleton_height(target);
     return true;
   }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <optional>
 
 #include <filesystem>
 #include <functional>
@@ -227,6 +228,36 @@ TEST(CliRetarget, CrossRigOntoAnotherBvhKeepsBoneLengths) {
   EXPECT_LT(worst, 1e-4 * skeleton_height(*target));
 }
 
+// Runs `args` (a command that writes the archive `out`) and reads clip `name` back with its
+// skeleton. A failure on the way is a test failure, and nullopt.
+struct ArchivedClip {
+  io::ClipRecord clip;
+  Skeleton skeleton;
+};
+std::optional<ArchivedClip> run_and_read_clip(const std::vector<std::string>& args, const std::string& out,
+                                              const std::string& name) {
+  const CliResult r = run_cli(args);
+  if (r.exit_code != 0) {
+    ADD_FAILURE() << describe(args, r);
+    return std::nullopt;
+  }
+  Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
+  Result<io::ClipRecord> clip = reader.ok() ? reader->read_clip(name) : Result<io::ClipRecord>(reader.status());
+  Result<Skeleton> skeleton = clip.ok() ? reader->read_skeleton(clip->skeleton) : Result<Skeleton>(clip.status());
+  if (!skeleton.ok()) {
+    ADD_FAILURE() << out << ": " << skeleton.status().to_string();
+    return std::nullopt;
+  }
+  return ArchivedClip{std::move(clip).value(), std::move(skeleton).value()};
+}
+
+// A job config asking for automatic foot contacts, in `dir`.
+std::string feet_config(const TempDir& dir) {
+  const std::string path = dir / "feet.toml";
+  std::ofstream(path) << "[contacts]\nfeet = true\n";
+  return path;
+}
+
 // sst20's moving "root" (on its hips) and Unreal's static "root" (on the floor) share the
 // presets' "Root" key. Paired, the mannequin's root followed the hips and its pelvis stood
 // a pelvis height above them: the body walked 95 cm up in the air. Unpaired, the root
@@ -234,18 +265,14 @@ TEST(CliRetarget, CrossRigOntoAnotherBvhKeepsBoneLengths) {
 TEST(CliRetarget, AStaticFloorRootDoesNotFollowAMovingHipRoot) {
   TempDir dir;
   const std::string out = dir / "sst20_ue.h5";
-  const std::vector<std::string> args = {"retarget", data_path("bvh/sst20_walk_circle_padded_names.bvh"), "-o", out,
-                                         "--target-skeleton", data_path("skeletons/ue_mannequin_layout.toml")};
-  const CliResult r = run_cli(args);
-  ASSERT_EQ(r.exit_code, 0) << describe(args, r);
-  Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
-  ASSERT_TRUE(reader.ok());
-  Result<io::ClipRecord> clip = reader->read_clip("sst20_walk_circle_padded_names");
-  ASSERT_TRUE(clip.ok()) << clip.status().to_string();
-  Result<Skeleton> target = reader->read_skeleton(clip->skeleton);
-  ASSERT_TRUE(target.ok());
-  ASSERT_EQ(target->joint_name(0), "root");
-  const int J = target->num_joints();
+  const std::optional<ArchivedClip> got = run_and_read_clip(
+      {"retarget", data_path("bvh/sst20_walk_circle_padded_names.bvh"), "-o", out, "--target-skeleton",
+       data_path("skeletons/ue_mannequin_layout.toml")},
+      out, "sst20_walk_circle_padded_names");
+  ASSERT_TRUE(got.has_value());
+  const io::ClipRecord* clip = &got->clip;
+  ASSERT_EQ(got->skeleton.joint_name(0), "root");
+  const int J = got->skeleton.num_joints();
   std::vector<double> lowest;
   long long root_moved = 0;
   for (long long f = 0; f < clip->motion.num_frames(); ++f) {
@@ -266,21 +293,16 @@ TEST(CliRetarget, AStaticFloorRootDoesNotFollowAMovingHipRoot) {
 // its jitter_ratio 2.4, the running clip's 1.6 and 24 (onto Mixamo's standing layout: 1.8).
 TEST(CliRetarget, FootContactsOnALyingRestTargetUseItsStandingHeights) {
   TempDir dir;
-  const std::string config = dir / "feet.toml";
-  std::ofstream(config) << "[contacts]\nfeet = true\n";
+  const std::string config = feet_config(dir);
   for (const auto& [clip_name, jitter] : {std::pair<std::string, double>{"cmu_12_01_walk_cgspeed", 1.5},
                                           {"meta27_running", 2.5}}) {
     const std::string out = dir / (clip_name + ".h5");
-    const std::vector<std::string> args = {"retarget",     data_path("bvh/" + clip_name + ".bvh"),
-                                           "-o",           out,
-                                           "--target-skeleton", data_path("skeletons/lafan1_layout.toml"),
-                                           "--config",     config};
-    const CliResult r = run_cli(args);
-    ASSERT_EQ(r.exit_code, 0) << describe(args, r);
-    Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
-    ASSERT_TRUE(reader.ok());
-    Result<io::ClipRecord> clip = reader->read_clip(clip_name);
-    ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+    const std::optional<ArchivedClip> got =
+        run_and_read_clip({"retarget", data_path("bvh/" + clip_name + ".bvh"), "-o", out, "--target-skeleton",
+                           data_path("skeletons/lafan1_layout.toml"), "--config", config},
+                          out, clip_name);
+    ASSERT_TRUE(got.has_value()) << clip_name;
+    const io::ClipRecord* clip = &got->clip;
     EXPECT_GT(metric(*clip, "constrained_frames"), 100) << clip_name;
     EXPECT_LE(metric(*clip, "jitter_ratio"), jitter) << clip_name;
     // 0.2% of the body's 175 cm (the running toes, soft mode, 0.26: the layout's toes have
@@ -295,19 +317,15 @@ TEST(CliRetarget, FootContactsOnALyingRestTargetUseItsStandingHeights) {
 // (jitter_ratio 2.98 / 3.33). They now dip as the reference's ankles do.
 TEST(CliRetarget, FootContactsLetTheAnkleDipAtHeelStrike) {
   TempDir dir;
-  const std::string config = dir / "feet.toml";
-  std::ofstream(config) << "[contacts]\nfeet = true\n";
+  const std::string config = feet_config(dir);
   for (const std::string layout : {"ue_mannequin_layout", "xsens_mvn_layout"}) {
     const std::string out = dir / (layout + ".h5");
-    const std::vector<std::string> args = {"retarget", data_path("bvh/cmu_12_01_walk_cgspeed.bvh"), "-o", out,
-                                           "--target-skeleton", data_path("skeletons/" + layout + ".toml"),
-                                           "--config", config};
-    const CliResult r = run_cli(args);
-    ASSERT_EQ(r.exit_code, 0) << describe(args, r);
-    Result<io::ArchiveReader> reader = io::ArchiveReader::open(out);
-    ASSERT_TRUE(reader.ok());
-    Result<io::ClipRecord> clip = reader->read_clip("cmu_12_01_walk_cgspeed");
-    ASSERT_TRUE(clip.ok()) << clip.status().to_string();
+    const std::optional<ArchivedClip> got =
+        run_and_read_clip({"retarget", data_path("bvh/cmu_12_01_walk_cgspeed.bvh"), "-o", out, "--target-skeleton",
+                           data_path("skeletons/" + layout + ".toml"), "--config", config},
+                          out, "cmu_12_01_walk_cgspeed");
+    ASSERT_TRUE(got.has_value()) << layout;
+    const io::ClipRecord* clip = &got->clip;
     EXPECT_LE(metric(*clip, "max_floor_penetration"), 0.1) << layout << " (centimetres)";
     EXPECT_LE(metric(*clip, "jitter_ratio"), 2.6) << layout;
   }

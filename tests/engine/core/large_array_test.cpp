@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <algorithm>
+#include <memory>
 #include <numeric>
 
 #include "engine/core/types.h"
@@ -75,6 +76,24 @@ TEST(LargeVector, FreedMappingsAreReused) {
   EXPECT_EQ(d.data(), first);
   std::fill(d.begin(), d.end(), 1.0);
   EXPECT_EQ(d.back(), 1.0);
+}
+
+TEST(LargeVector, TheMappingFreedLastIsReusedFirst) {
+  if (!detail::large_arrays_use_own_mappings()) GTEST_SKIP() << "sanitizer build: operator new for every size";
+  // 12 MiB: no other test here keeps a mapping that fits it (12-24 MiB), nor asks for a
+  // size that the two kept ones would fit.
+  constexpr size_t kDoubles = size_t{3} << 19;
+  auto a = std::make_unique<LargeVector<double>>(kDoubles);
+  auto b = std::make_unique<LargeVector<double>>(kDoubles);
+  const void* freed_first = a->data();
+  const void* freed_last = b->data();
+  ASSERT_NE(freed_first, freed_last);
+  a.reset();
+  b.reset();
+  LargeVector<double> next(kDoubles);
+  EXPECT_EQ(next.data(), freed_last);
+  LargeVector<double> after(kDoubles);
+  EXPECT_EQ(after.data(), freed_first);
 }
 
 }  // namespace

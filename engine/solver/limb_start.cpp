@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "engine/math/small_cholesky.h"
 #include "engine/math/so3.h"
@@ -30,7 +31,9 @@ struct LimbProjection {
   Quat init[3];  // prior pose of hip, knee, end
 
   // World rotations of hip, knee, end; false when the end target is out of reach.
-  bool project(Quat out[3]) const {
+  // `knee_side`, if not zero: the knee goes on the side of it (off the hip -> end axis)
+  // instead of the start's.
+  bool project(Quat out[3], const Vec3& knee_side = Vec3::Zero()) const {
     const double l1 = thigh.norm(), l2 = shin.norm();
     const Vec3 reach = end_target - hip_pos;
     const double d = reach.norm();
@@ -40,7 +43,8 @@ struct LimbProjection {
     const Vec3 axis = reach / d;
     const double along = (l1 * l1 - l2 * l2 + d * d) / (2.0 * d);
     const double radius = std::sqrt(std::max(0.0, l1 * l1 - along * along));
-    const Vec3 plane = (knee_start - hip_pos) - (knee_start - hip_pos).dot(axis) * axis;
+    const Vec3 side = knee_side.isZero() ? Vec3(knee_start - hip_pos) : knee_side;
+    const Vec3 plane = side - side.dot(axis) * axis;
     const Vec3 e1 = plane.norm() > 1e-9 * l1 ? Vec3(plane.normalized()) : Vec3(axis.unitOrthogonal());
     const Vec3 knee = hip_pos + along * axis + radius * e1;
     const Quat gh = (Quat::FromTwoVectors(hip_global * thigh, knee - hip_pos) * hip_global).normalized();
@@ -199,7 +203,7 @@ namespace {
 // The prior's residuals are large (tens of degrees) and curved, so Gauss-Newton converges
 // only linearly, as the full solve does; Newton converges in 2-3 steps.
 int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, const Quat start_offsets[3],
-                     double cost) {
+                     double cost, bool hold_swivel = false) {
   const int n = manifold.num_params();
   Eigen::Vector4d g;
   Eigen::Matrix4d hess;
@@ -209,6 +213,12 @@ int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, cons
   for (int it = 0; it < 30; ++it) {
     ++iterations;
     manifold.derivatives(st, q, g, hess);
+    if (hold_swivel) {  // coordinate 0 out of the problem: a zero step along it
+      g[0] = 0;
+      hess.row(0).setZero();
+      hess.col(0).setZero();
+      hess(0, 0) = 1;
+    }
     if (g.head(n).lpNorm<Eigen::Infinity>() < 1e-13) break;
     bool accepted = false, at_minimum = false;
     double step_norm = 0;
@@ -248,6 +258,53 @@ int minimise_on_limb(const LimbManifold& manifold, LimbManifold::State& st, cons
     if (at_minimum || !accepted || step_norm < 1e-7) break;
   }
   return iterations;
+}
+
+// Step 2b of the header: a leg whose prior is (nearly) straight has no side to bend its
+// knee to, and the prior, the same for a bend in any direction, is nearly flat along the
+// swivel: its minimum sits wherever small asymmetries put it, often sideways, and jumps
+// between frames and between a warm and a cold start (a CMU walk onto the UE mannequin:
+// the stance knee swung 15 cm across from one frame to the next where the floor lifts the
+// foot). Knees bend towards the toes. The knee's side: the prior's own (its knee off its
+// hip -> end line) plus the toes' (end -> tip, off that line) at the share that a 5 degree
+// bend gives the prior's, so that the toes decide for a straight prior and the prior for
+// a bent one. The knee goes `weight` of the way (by the swivel) from the free minimum into
+// the plane of the hip -> end axis and that side, the twists settling about it: weight 1
+// for a prior bent by at most 5 degrees, 0 from 20, smooth between. Only for a limb that
+// stands (the end below the hip by over half its length along the up axis) with a tip.
+struct KneeSide {
+  double weight = 0;
+  Vec3 side = Vec3::Zero();
+};
+KneeSide knee_side(const LimbProjection& f, int up) {
+  const double l1 = f.thigh.norm(), l2 = f.shin.norm();
+  if (!f.has_tip || !(f.hip_pos[up] - f.end_target[up] > 0.5 * (l1 + l2))) return {};
+  const Quat hip = f.parent_global * f.init[0];  // the prior's, relative to the hip joint
+  const Vec3 knee = hip * f.thigh, end = knee + hip * (f.init[1] * f.shin);
+  const double reach = end.norm();
+  if (!(reach > 1e-9 * (l1 + l2))) return {};
+  const Vec3 line = end / reach;
+  const double bend = std::acos(std::clamp(f.thigh.normalized().dot((f.init[1] * f.shin).normalized()), -1.0, 1.0));
+  constexpr double kStraight = 5.0 * std::numbers::pi / 180, kBent = 20.0 * std::numbers::pi / 180;
+  const double t = std::clamp((kBent - bend) / (kBent - kStraight), 0.0, 1.0);
+  Vec3 toes = f.tip_target - f.end_target;
+  toes -= toes.dot(line) * line;
+  if (!(toes.norm() > 1e-9 * l1)) return {};
+  // The knee's distance off the line at a 5 degree bend (l1 l2 sin(bend) / reach).
+  const double share = l1 * l2 * std::sin(kStraight) / reach;
+  return {t * t * (3.0 - 2.0 * t), Vec3(knee - knee.dot(line) * line + share * toes.normalized())};
+}
+
+// The swivel that turns the knee of `st` into the plane of the axis and `side`, on its
+// side (0 when either lies on the axis).
+double swivel_to_side(const LimbManifold& manifold, const LimbManifold::State& st, Vec3 side) {
+  const Vec3& axis = manifold.axis;
+  Vec3 knee = manifold.knee_pos(st) - manifold.f.hip_pos;
+  knee -= knee.dot(axis) * axis;
+  side -= side.dot(axis) * axis;
+  const double tiny = 1e-9 * manifold.f.thigh.norm();
+  if (!(knee.norm() > tiny && side.norm() > tiny)) return 0;
+  return std::atan2(axis.dot(knee.cross(side)), knee.dot(side));
 }
 
 // Step 3 of the header, on the local rotations `out` of the constrained minimum `st`:
@@ -324,8 +381,9 @@ std::optional<LimbProjection> make_projection(const Skeleton& s, const TwoBoneLi
 
 bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const FrameTerm> terms, double lambda,
                   std::span<const Quat> initial_rotations, std::span<const Quat> global, std::span<const Vec3> pos,
-                  std::span<Quat> local_rotations, int& out_iterations) {
+                  std::span<Quat> local_rotations, int& out_iterations, bool knee_towards_toes, bool* out_turned) {
   out_iterations = 0;
+  if (out_turned != nullptr) *out_turned = false;
   const std::optional<LimbProjection> projection =
       make_projection(s, limb, terms, initial_rotations, global, pos, local_rotations);
   if (!projection) return false;
@@ -333,15 +391,25 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
   const double end_weight = terms[static_cast<size_t>(limb.end_term)].weight;
   const double tip_weight = f.has_tip ? terms[static_cast<size_t>(limb.tip_term)].weight : 1.0;
 
-  // 1. The start projected onto the feasible set; 2. Newton there.
+  // 1. The start projected onto the feasible set (a straight leg's knee towards the toes,
+  // 2b); 2. Newton there, the swivel held where 2b sets it.
+  const KneeSide side = knee_towards_toes ? knee_side(f, axis_index(s.up_axis())) : KneeSide{};
+  if (out_turned != nullptr) *out_turned = side.weight > 0;
   Quat start[3];
-  if (!f.project(start)) return false;  // out of reach
+  if (!f.project(start, side.weight == 1 ? side.side : Vec3::Zero())) return false;  // out of reach
   const LimbManifold manifold{f, (f.end_target - f.hip_pos).normalized()};
   LimbManifold::State st{start[0], start[1], start[2]};
-  Quat start_offsets[3];
-  const double cost = manifold.energy(st, start_offsets);
+  Quat offsets[3];
+  double cost = manifold.energy(st, offsets);
   if (!std::isfinite(cost)) return false;
-  out_iterations = minimise_on_limb(manifold, st, start_offsets, cost);
+  out_iterations = minimise_on_limb(manifold, st, offsets, cost, /*hold_swivel=*/side.weight == 1);
+  if (side.weight > 0 && side.weight < 1) {  // part of the way from the free minimum
+    const double d[4] = {side.weight * swivel_to_side(manifold, st, side.side), 0, 0, 0};
+    st = manifold.move(st, d);
+    cost = manifold.energy(st, offsets);
+    if (!std::isfinite(cost)) return false;
+    out_iterations += minimise_on_limb(manifold, st, offsets, cost, /*hold_swivel=*/true);
+  }
   Quat out[3] = {(f.parent_global.conjugate() * st.hip).normalized(), (st.hip.conjugate() * st.knee).normalized(),
                  f.has_tip ? Quat((st.knee.conjugate() * st.end).normalized()) : f.init[2]};
   // 3. Soft: the penalty minimum lies off the targets by the multipliers over 2 lambda weight.

@@ -19,6 +19,13 @@
 //      pose moves by the least-norm first-order step that puts the joints there.
 // The set is the whole feasible set near the start, so step 2 ends at the constrained
 // minimum, and step 3 at the penalty minimum to first order in 1 / (lambda weight).
+//   2b. a standing leg (with a tip) whose prior is nearly straight bends its knee towards
+//      the toes: there the prior is the same for a bend in any direction, and its minimum
+//      along the swivel (often sideways) jumped from frame to frame. Step 2 then holds the
+//      swivel there (a prior bent by 5-20 degrees: part of the way; by more: untouched).
+//      That point is not the prior's minimum; a caller whose solve goes on from it (a
+//      floor in the way) takes the plain minimum instead (knee_towards_toes = false), from
+//      which the full solve does not creep back along the swivel.
 //
 // The limb is recognised from the group's terms and variables (solve_frame's group): the
 // variables are exactly {hip, knee} or {hip, knee, end}, a point term on `end` (a child of
@@ -59,9 +66,12 @@ std::optional<TwoBoneLimb> find_two_bone_limb(const Skeleton& skeleton, std::spa
 // Returns false and leaves `local_rotations` untouched when the end target is out of
 // reach (not strictly between |thigh - shin| and thigh + shin), or the iterations reach
 // the edge of reach or a non-finite pose. `out_iterations`: iterations done.
+// `knee_towards_toes`: step 2b (below the header's steps); `out_turned`, if given, says
+// whether it moved the knee.
 bool limb_minimum(const Skeleton& skeleton, const TwoBoneLimb& limb, std::span<const FrameTerm> terms,
                   double lambda, std::span<const Quat> initial_rotations, std::span<const Quat> global_rotations,
-                  std::span<const Vec3> positions, std::span<Quat> local_rotations, int& out_iterations);
+                  std::span<const Vec3> positions, std::span<Quat> local_rotations, int& out_iterations,
+                  bool knee_towards_toes = true, bool* out_turned = nullptr);
 
 // For tests: step 2's gradient and closed-form Hessian at the projected start (`params`
 // coordinates: swivel, thigh, shin, foot twist), and the forward difference of the gradient

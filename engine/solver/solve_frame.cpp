@@ -681,20 +681,32 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
   if (options.limb_start && options.method == SolverOptions::Method::kLevenbergMarquardt &&
       !options.solve_root_translation) {
     if (const std::optional<TwoBoneLimb> limb = find_two_bone_limb(skeleton, terms, ws.active_)) {
-      if (!posed_current) p.fk(ws.rot_cur_, p.t_cur);
-      posed_current = true;
-      for (JointIndex k : ws.active_) ws.rot_trial_[static_cast<size_t>(k)] = ws.rot_cur_[static_cast<size_t>(k)];
-      if (limb_minimum(skeleton, *limb, terms, hard ? -1.0 : options.lambda, ws.rot_init_, ws.global_, ws.pos_,
-                       ws.rot_trial_, limb_iterations)) {
+      // First with the knee towards the toes (limb_start.h, 2b); where that is not the
+      // answer (a floor in the way, or no better than the start), the plain limb minimum,
+      // from which the full solve does not creep back along the swivel.
+      for (const bool towards_toes : {options.knee_towards_toes, false}) {
+        if (!posed_current) p.fk(ws.rot_cur_, p.t_cur);
+        posed_current = true;
+        for (JointIndex k : ws.active_) ws.rot_trial_[static_cast<size_t>(k)] = ws.rot_cur_[static_cast<size_t>(k)];
+        bool turned = false;
+        int iterations = 0;
+        const bool found = limb_minimum(skeleton, *limb, terms, hard ? -1.0 : options.lambda, ws.rot_init_,
+                                        ws.global_, ws.pos_, ws.rot_trial_, iterations, towards_toes, &turned);
+        limb_iterations += iterations;
+        if (!found) break;
         p.t_trial = p.t_cur;
         const double limb_cost = p.eval_trial();  // the shift is still 0: the unshifted cost
         posed_current = false;
-        if (std::isfinite(limb_cost) && limb_cost < cost) {
-          limb_solved = hard ? p.max_residual() <= options.residual_tolerance : !p.one_sided_active();
+        const bool better = std::isfinite(limb_cost) && limb_cost < cost;
+        const bool solved =
+            better && (hard ? p.max_residual() <= options.residual_tolerance : !p.one_sided_active());
+        if (better && (solved || !turned)) {
+          limb_solved = solved;
           p.accept_trial();
           posed_current = true;
           cost = limb_cost;
         }
+        if (limb_solved || !turned) break;  // (not turned: the second try is the same)
       }
     }
   }

@@ -24,6 +24,11 @@ struct SolverOptions {
   // objective; with no one-sided term active there, that is the result. Not with gradient
   // descent (the seed's method, kept as the baseline) or solve_root_translation.
   bool limb_start = true;
+  // With limb_start: a standing leg whose prior is nearly straight bends its knee towards
+  // the toes (limb_start.h, 2b). The prior alone is the same for a bend in any direction
+  // there; its minimum lies sideways, on either side, and a clip's knee swung from one to
+  // the other between frames. Off: the plain constrained minimum.
+  bool knee_towards_toes = true;
 };
 
 // What one frame's solve did. A frame that does not converge is reported, not failed.

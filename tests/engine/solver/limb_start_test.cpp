@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <vector>
 
 #include "engine/kinematics/fk.h"
@@ -151,7 +152,9 @@ TEST(LimbMinimum, HardMeetsTheTargetsAtAConstrainedMinimum) {
     ASSERT_TRUE(limb.has_value());
     std::vector<Quat> rot = leg.rot;
     int iterations = 0;
-    ASSERT_TRUE(limb_minimum(leg.s, *limb, terms, -1.0, leg.rot, leg.global, leg.pos, rot, iterations));
+    // Step 2's minimum (2b, below, leaves it for a nearly straight prior: scale 0.3's).
+    ASSERT_TRUE(limb_minimum(leg.s, *limb, terms, -1.0, leg.rot, leg.global, leg.pos, rot, iterations,
+                             /*knee_towards_toes=*/false));
     EXPECT_GE(iterations, 1);
     EXPECT_LE(iterations, 10);
     for (size_t k : {0u, 4u, 5u, 6u}) EXPECT_EQ(rot[k].coeffs(), leg.rot[k].coeffs()) << "joint " << k;
@@ -178,6 +181,55 @@ TEST(LimbMinimum, HardMeetsTheTargetsAtAConstrainedMinimum) {
     EXPECT_LT((gv + cv.transpose() * nu).norm(), 1e-7 * std::max(1.0, gv.norm())) << "scale " << scale;
     EXPECT_GT(gv.norm(), 1e-3);  // the targets do pull: the test is not trivially at the prior
   }
+}
+
+// Step 2b: a standing leg whose prior is straight (bent 4 degrees) must bend where its
+// ankle target is lifted. The prior alone is the same for a bend in any direction, with a
+// minimum to either side: a start bent to the left came back bent to the left and one bent
+// to the right to the right (the CMU walk onto the UE mannequin: the stance knee swung
+// 15 cm across from one frame to the next). Now both end at one pose, the knee towards
+// the toes (+z here).
+TEST(LimbMinimum, AStraightLegBendsItsKneeTowardsTheToesFromAnyStart) {
+  LegPose leg(0.0);  // every joint at its offsets: the leg straight down, the toes along +z
+  const Vec3 ankle_target = leg.pos[3] + Vec3(0.01, 0.06, 0.0);
+  const Vec3 toe_target = ankle_target + (leg.pos[4] - leg.pos[3]);
+  const std::vector<FrameTerm> terms = {leg_term(point_term(3, ankle_target)), leg_term(point_term(4, toe_target))};
+  const std::vector<JointIndex> vars = {1, 2, 3};
+  const auto limb = find_two_bone_limb(leg.s, terms, vars);
+  ASSERT_TRUE(limb.has_value());
+  // Starts bent sideways, to -x and to +x (hip and knee about z).
+  const auto solve = [&](double side, bool towards_toes) {
+    LegPose start(0.0);
+    start.rot[1] = so3_exp(Vec3(0, 0, side * 0.2));
+    start.rot[2] = so3_exp(Vec3(0, 0, -side * 0.4));
+    start.refresh();
+    std::vector<Quat> rot = start.rot;
+    int iterations = 0;
+    EXPECT_TRUE(limb_minimum(leg.s, *limb, terms, -1.0, leg.rot, start.global, start.pos, rot, iterations,
+                             towards_toes));
+    EXPECT_LE(iterations, 10);
+    return rot;
+  };
+  const auto knee_side = [&](const std::vector<Quat>& rot) {  // the knee off the hip -> ankle line
+    const std::vector<Vec3> p = test::positions_of(leg.s, rot, Vec3(0, 1, 0));
+    EXPECT_LT((p[3] - ankle_target).norm(), 1e-12);
+    EXPECT_LT((p[4] - toe_target).norm(), 1e-12);
+    const Vec3 line = (p[3] - p[1]).normalized();
+    const Vec3 knee = p[2] - p[1];
+    return Vec3(knee - knee.dot(line) * line);
+  };
+  const std::vector<Quat> left = solve(-1, true), right = solve(1, true);
+  // (Step 2 stops within 1e-7 radians of its minimum along the twists.)
+  for (size_t k = 0; k < left.size(); ++k) EXPECT_LT(angle_between(left[k], right[k]), 1e-7) << "joint " << k;
+  const Vec3 off = knee_side(left);
+  EXPECT_GT(off.norm(), 0.05) << "the knee bends (metres off the line)";
+  EXPECT_GT(off.normalized().z(), 0.97) << "towards the toes (within 14 degrees): " << off.transpose();
+  // Without 2b the two starts keep their own sides.
+  const Vec3 plain_left = knee_side(solve(-1, false)), plain_right = knee_side(solve(1, false));
+  std::cout << "knee off the line: towards the toes " << off.transpose() << "; plain, from the left "
+            << plain_left.transpose() << ", from the right " << plain_right.transpose() << "\n";
+  EXPECT_LT(plain_left.x(), -0.02) << plain_left.transpose();
+  EXPECT_GT(plain_right.x(), 0.02) << plain_right.transpose();
 }
 
 // Soft mode: the plain Levenberg-Marquardt started at the limb's pose, run to a far

@@ -25,6 +25,7 @@
 #include "io/config/rig_file.h"
 #include "tests/common/retargeted_clip.h"
 #include "tests/common/test_util.h"
+#include "tests/engine/solver/solver_test_util.h"
 
 namespace motionmill {
 namespace {
@@ -394,8 +395,11 @@ TEST(WalkContactsFrame13, SoftPlantConvergesInAFewIterations) {
                     .ok());
     return rot;
   };
-  SolveReport r, plain, polished;
-  const std::vector<Quat> result = solve(SolverOptions{}, r);
+  SolveReport r, plain, polished, towards_toes;
+  // The limb's plain minimum (step 2b of limb_start.h off; it is checked below).
+  SolverOptions minimum;
+  minimum.knee_towards_toes = false;
+  const std::vector<Quat> result = solve(minimum, r);
   SolverOptions no_limb;
   no_limb.limb_start = false;
   solve(no_limb, plain);
@@ -418,6 +422,32 @@ TEST(WalkContactsFrame13, SoftPlantConvergesInAFewIterations) {
   // Radians. The polish creeps along the flat swivel (1.1e-6 here, 6e-5 degrees); another
   // minimum would be degrees away.
   EXPECT_LT(moved, 1e-5);
+
+  // By default (2b) the straight leg's knee bends towards the toes instead: that minimum
+  // has it 43 degrees round to the side. The same few Newton steps; the prior pays for it
+  // (E 0.637 against 0.473), the plants are met as well.
+  const std::vector<Quat> toes_result = solve(SolverOptions{}, towards_toes);
+  std::cout << "towards the toes: E " << towards_toes.final_cost << " in " << towards_toes.iterations
+            << " iterations, max residual " << towards_toes.max_residual << "\n";
+  EXPECT_TRUE(towards_toes.converged);
+  EXPECT_LE(towards_toes.iterations, 10);
+  EXPECT_LE(towards_toes.max_residual, r.max_residual * 1.5 + 1e-9);
+  EXPECT_LT(towards_toes.final_cost, 0.7);
+  const Skeleton& body = w.clip.target;
+  const JointIndex hip = *body.find("LeftUpLeg"), knee = *body.find("LeftLeg"), ankle = *body.find("LeftFoot"),
+                   toe = *body.find("LeftToeBase");
+  const auto side_of_knee = [&](const std::vector<Quat>& rot) {  // off the hip -> ankle line, and the toes
+    const std::vector<Vec3> p =
+        test::positions_of(body, rot, w.clip.transfer.root_translations[static_cast<size_t>(f)]);
+    const Vec3 line = (p[static_cast<size_t>(ankle)] - p[static_cast<size_t>(hip)]).normalized();
+    const auto off = [&](const Vec3& v) { return Vec3(v - v.dot(line) * line).normalized(); };
+    return std::pair{off(p[static_cast<size_t>(knee)] - p[static_cast<size_t>(hip)]),
+                     off(p[static_cast<size_t>(toe)] - p[static_cast<size_t>(ankle)])};
+  };
+  const auto [toes_knee, toes] = side_of_knee(toes_result);
+  const auto [minimum_knee, minimum_toes] = side_of_knee(result);
+  EXPECT_GT(toes_knee.dot(toes), 0.95) << "the knee towards the toes";
+  EXPECT_LT(minimum_knee.dot(minimum_toes), 0.9) << "the plain minimum's knee is round to the side";
 }
 
 }  // namespace

@@ -331,6 +331,40 @@ TEST(CliRetarget, FootContactsLetTheAnkleDipAtHeelStrike) {
   }
 }
 
+// The CMU walk onto the Unreal layout with foot contacts: at mid-stance the floor lifts
+// the planted foot about 2 cm while the transfer's leg is straight, so the knee must bend,
+// and a straight leg has no side to bend to. The stance knee swung 10-15 cm across from
+// one frame to the next (frames 242 and 256; its largest second difference 14.4 cm
+// against the transfer's 3.9). It now bends towards the toes (limb_start.h, 2b) and moves
+// as smoothly as in the transfer.
+TEST(CliRetarget, FootContactsBendAStraightStanceKneeWithoutJumps) {
+  TempDir dir;
+  const std::string config = feet_config(dir);
+  const auto largest_knee_jerk = [&](const std::vector<std::string>& extra, const std::string& name) -> double {
+    const std::string out = dir / (name + ".h5");
+    std::vector<std::string> args = {"retarget", data_path("bvh/cmu_12_01_walk_cgspeed.bvh"), "-o", out,
+                                     "--target-skeleton", data_path("skeletons/ue_mannequin_layout.toml")};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const std::optional<ArchivedClip> got = run_and_read_clip(args, out, "cmu_12_01_walk_cgspeed");
+    EXPECT_TRUE(got.has_value()) << name;
+    if (!got) return INFINITY;
+    const int J = got->skeleton.num_joints();
+    double worst = 0;
+    for (const std::string knee : {"calf_l", "calf_r"}) {
+      const auto k = static_cast<size_t>(*got->skeleton.find(knee));
+      const auto at = [&](long long f) { return got->clip.positions[static_cast<size_t>(f * J) + k]; };
+      // From frame 1: the file's frame 0 is a T-pose.
+      for (long long f = 2; f + 1 < got->clip.motion.num_frames(); ++f)
+        worst = std::max(worst, (at(f + 1) - 2 * at(f) + at(f - 1)).norm());
+    }
+    return worst;
+  };
+  const double transfer = largest_knee_jerk({}, "transfer");
+  const double contacts = largest_knee_jerk({"--config", config}, "contacts");
+  std::cout << "largest knee second difference (cm): transfer " << transfer << ", with contacts " << contacts << "\n";
+  EXPECT_LT(contacts, 1.2 * transfer);
+}
+
 // The same two files without rigs: each side's names are recognised as a shipped preset's
 // (cmu_adcmu, cmu), so the run pairs the bodies as the explicit rigs do, to the bit, and
 // says so. Joint names alone would pair the adcmu "LeftShoulder" (an upper arm) with the

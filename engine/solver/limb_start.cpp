@@ -276,35 +276,40 @@ struct KneeSide {
   double weight = 0;
   Vec3 side = Vec3::Zero();
 };
-KneeSide knee_side(const LimbProjection& f, int up) {
-  const double l1 = f.thigh.norm(), l2 = f.shin.norm();
-  if (!f.has_tip || !(f.hip_pos[up] - f.end_target[up] > 0.5 * (l1 + l2))) return {};
-  const Quat hip = f.parent_global * f.init[0];  // the prior's, relative to the hip joint
-  const Vec3 knee = hip * f.thigh, end = knee + hip * (f.init[1] * f.shin);
+// A leg: its bones `thigh` and `shin` in the hip's and the knee's frames, the prior's hip
+// world rotation and knee local rotation, the toes' direction (world), the hip and end
+// positions of the pose at hand.
+KneeSide knee_side(const Vec3& thigh, const Vec3& shin, const Quat& prior_hip, const Quat& prior_knee,
+                   const Vec3& toes_direction, const Vec3& hip_pos, const Vec3& end_pos, int up) {
+  const double l1 = thigh.norm(), l2 = shin.norm();
+  if (!(hip_pos[up] - end_pos[up] > 0.5 * (l1 + l2))) return {};
+  const Vec3 knee = prior_hip * thigh, end = knee + prior_hip * (prior_knee * shin);  // from the hip
   const double reach = end.norm();
   if (!(reach > 1e-9 * (l1 + l2))) return {};
   const Vec3 line = end / reach;
-  const double bend = std::acos(std::clamp(f.thigh.normalized().dot((f.init[1] * f.shin).normalized()), -1.0, 1.0));
+  const double bend = std::acos(std::clamp(thigh.normalized().dot((prior_knee * shin).normalized()), -1.0, 1.0));
   constexpr double kStraight = 5.0 * std::numbers::pi / 180, kBent = 20.0 * std::numbers::pi / 180;
   const double t = std::clamp((kBent - bend) / (kBent - kStraight), 0.0, 1.0);
-  Vec3 toes = f.tip_target - f.end_target;
+  Vec3 toes = toes_direction;
   toes -= toes.dot(line) * line;
   if (!(toes.norm() > 1e-9 * l1)) return {};
   // The knee's distance off the line at a 5 degree bend (l1 l2 sin(bend) / reach).
   const double share = l1 * l2 * std::sin(kStraight) / reach;
   return {t * t * (3.0 - 2.0 * t), Vec3(knee - knee.dot(line) * line + share * toes.normalized())};
 }
+KneeSide knee_side(const LimbProjection& f, int up) {
+  if (!f.has_tip) return {};
+  return knee_side(f.thigh, f.shin, f.parent_global * f.init[0], f.init[1], f.tip_target - f.end_target, f.hip_pos,
+                   f.end_target, up);
+}
 
-// The swivel that turns the knee of `st` into the plane of the axis and `side`, on its
-// side (0 when either lies on the axis).
-double swivel_to_side(const LimbManifold& manifold, const LimbManifold::State& st, Vec3 side) {
-  const Vec3& axis = manifold.axis;
-  Vec3 knee = manifold.knee_pos(st) - manifold.f.hip_pos;
-  knee -= knee.dot(axis) * axis;
-  side -= side.dot(axis) * axis;
-  const double tiny = 1e-9 * manifold.f.thigh.norm();
-  if (!(knee.norm() > tiny && side.norm() > tiny)) return 0;
-  return std::atan2(axis.dot(knee.cross(side)), knee.dot(side));
+// The signed angle about unit `axis` that turns `from` into the plane of the axis and
+// `to`, on its side (0 when either lies on the axis; `tiny`: a length).
+double angle_about(const Vec3& axis, Vec3 from, Vec3 to, double tiny) {
+  from -= from.dot(axis) * axis;
+  to -= to.dot(axis) * axis;
+  if (!(from.norm() > tiny && to.norm() > tiny)) return 0;
+  return std::atan2(axis.dot(from.cross(to)), from.dot(to));
 }
 
 // Step 3 of the header, on the local rotations `out` of the constrained minimum `st`:
@@ -404,7 +409,8 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
   if (!std::isfinite(cost)) return false;
   out_iterations = minimise_on_limb(manifold, st, offsets, cost, /*hold_swivel=*/side.weight == 1);
   if (side.weight > 0 && side.weight < 1) {  // part of the way from the free minimum
-    const double d[4] = {side.weight * swivel_to_side(manifold, st, side.side), 0, 0, 0};
+    const double swivel = angle_about(manifold.axis, manifold.knee_pos(st) - f.hip_pos, side.side, 1e-9 * f.thigh.norm());
+    const double d[4] = {side.weight * swivel, 0, 0, 0};
     st = manifold.move(st, d);
     cost = manifold.energy(st, offsets);
     if (!std::isfinite(cost)) return false;
@@ -424,6 +430,55 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
   local_rotations[k] = out[1];
   if (limb.end_is_variable) local_rotations[e] = out[2];
   return true;
+}
+
+bool turn_knees_towards_toes(const Skeleton& s, std::span<const FrameTerm> terms,
+                             std::span<const JointIndex> variables, std::span<const Quat> initial_rotations,
+                             std::span<const Quat> global, std::span<const Vec3> pos, std::span<Quat> local_rotations) {
+  const int up = axis_index(s.up_axis());
+  const auto below = [&](JointIndex j, JointIndex top) {  // j in top's subtree
+    for (; j != kNoParent; j = s.parent(j))
+      if (j == top) return true;
+    return false;
+  };
+  bool turned = false;
+  for (const JointIndex e : variables) {
+    const JointIndex k = s.parent(e);
+    const JointIndex h = k == kNoParent ? kNoParent : s.parent(k);
+    if (h == kNoParent || !contains(variables, k) || !contains(variables, h)) continue;
+    if (s.parent(h) != kNoParent && contains(variables, s.parent(h))) continue;  // a longer chain
+    // The terms: on the end or below it (the foot), none elsewhere on the leg (the knee moves).
+    JointIndex tip = kNoParent;
+    bool foot_only = true;
+    for (const FrameTerm& t : terms) {
+      if (!below(t.joint, h)) continue;
+      if (!below(t.joint, e)) foot_only = false;
+      if (t.kind == TermKind::kPoint && s.parent(t.joint) == e) tip = t.joint;
+    }
+    if (!foot_only || tip == kNoParent) continue;
+    const auto hu = static_cast<size_t>(h), ku = static_cast<size_t>(k), eu = static_cast<size_t>(e);
+    const Vec3 thigh = global[hu].conjugate() * (pos[ku] - pos[hu]);
+    const Vec3 shin = global[ku].conjugate() * (pos[eu] - pos[ku]);
+    const Quat parent = s.parent(h) == kNoParent ? Quat::Identity() : global[static_cast<size_t>(s.parent(h))];
+    const KneeSide side = knee_side(thigh, shin, parent * initial_rotations[hu], initial_rotations[ku],
+                                    pos[static_cast<size_t>(tip)] - pos[eu], pos[hu], pos[eu], up);
+    if (side.weight == 0) continue;
+    const Vec3 axis = (pos[eu] - pos[hu]).normalized();
+    const double angle = side.weight * angle_about(axis, pos[ku] - pos[hu], side.side, 1e-9 * thigh.norm());
+    if (angle == 0) continue;
+    // The knee turned about the line; thigh and shin onto their new directions by the
+    // shortest arcs (as step 1 projects: a swivel of the whole leg would twist the thigh,
+    // and the knee's hinge with it, by the same angle); the end keeps its world rotation.
+    const Vec3 knee = pos[hu] + Quat(Eigen::AngleAxisd(angle, axis)) * (pos[ku] - pos[hu]);
+    const Quat hip = (Quat::FromTwoVectors(pos[ku] - pos[hu], knee - pos[hu]) * global[hu]).normalized();
+    const Quat swung = hip * local_rotations[ku];
+    const Quat shin_turned = (Quat::FromTwoVectors(swung * shin, pos[eu] - knee) * swung).normalized();
+    local_rotations[hu] = (parent.conjugate() * hip).normalized();
+    local_rotations[ku] = (hip.conjugate() * shin_turned).normalized();
+    local_rotations[eu] = (shin_turned.conjugate() * global[eu]).normalized();
+    turned = true;
+  }
+  return turned;
 }
 
 std::optional<LimbDerivatives> limb_derivatives_at_start(const Skeleton& s, const TwoBoneLimb& limb,

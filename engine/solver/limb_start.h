@@ -73,6 +73,19 @@ bool limb_minimum(const Skeleton& skeleton, const TwoBoneLimb& limb, std::span<c
                   std::span<const Vec3> positions, std::span<Quat> local_rotations, int& out_iterations,
                   bool knee_towards_toes = true, bool* out_turned = nullptr);
 
+// Step 2b on a pose of the full solve (a group that is not a limb: a toe planted alone, a
+// floor in the way): for each standing leg of `variables` (sorted) whose top, hip, is the
+// chain's top (its parent no variable), with a point term on a child of its end (the toes)
+// and no term on the leg above the end, the knee turns about the hip -> end line towards
+// the toes by 2b's weight, thigh and shin following by the shortest arcs; the end keeps its
+// world rotation, so no joint at or below the end moves and every term keeps its residual.
+// `global` / `pos`: forward kinematics of `local_rotations` (hip, knee, end and the toe
+// posed). Writes the hip's, knee's and end's local rotations; returns whether any turned.
+bool turn_knees_towards_toes(const Skeleton& skeleton, std::span<const FrameTerm> terms,
+                             std::span<const JointIndex> variables, std::span<const Quat> initial_rotations,
+                             std::span<const Quat> global_rotations, std::span<const Vec3> positions,
+                             std::span<Quat> local_rotations);
+
 // For tests: step 2's gradient and closed-form Hessian at the projected start (`params`
 // coordinates: swivel, thigh, shin, foot twist), and the forward difference of the gradient
 // along the same coordinates with `step` (columns). nullopt when out of reach.

@@ -746,6 +746,14 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
     }
     cost = p.cost_at(ws.rot_cur_, p.t_cur, true);
   }
+  // A straight leg's knee towards the toes (limb_start.h, 2b), where the limb did not
+  // settle the group: the full solve stops at a sideways minimum, either side.
+  if (!limb_solved && options.knee_towards_toes && options.method == SolverOptions::Method::kLevenbergMarquardt &&
+      !options.solve_root_translation) {
+    if (!posed_current) p.fk(ws.rot_cur_, p.t_cur);
+    posed_current = !turn_knees_towards_toes(skeleton, terms, ws.active_, ws.rot_init_, ws.global_, ws.pos_,
+                                             ws.rot_cur_);
+  }
   // The loop ends on the FK of its result, and a solved limb on its accepted trial (whose
   // cost and residuals, with no shift yet, are the final ones).
   if (!posed_current) p.fk(ws.rot_cur_, p.t_cur);

@@ -232,6 +232,41 @@ TEST(LimbMinimum, AStraightLegBendsItsKneeTowardsTheToesFromAnyStart) {
   EXPECT_GT(plain_right.x(), 0.02) << plain_right.transpose();
 }
 
+// Step 2b on a pose of the full solve (a toe planted alone is not a limb): a straight
+// prior's knee, left bent to the side, turns towards the toes about the hip -> ankle line;
+// the ankle and the toe stay where they were, the ankle's world rotation too. A bent prior
+// (past 20 degrees) and a term on the knee leave the pose alone.
+TEST(TurnKneesTowardsToes, TurnsAStraightPriorsKneeAndMovesNothingBelowIt) {
+  const LegPose prior(0.0);  // straight down, toes along +z
+  LegPose pose(0.0);
+  pose.rot[1] = so3_exp(Vec3(0, 0, 0.2));  // bent to +x, as a sideways minimum
+  pose.rot[2] = so3_exp(Vec3(0, 0, -0.4));
+  pose.refresh();
+  const std::vector<FrameTerm> toe_planted = {leg_term(point_term(4, pose.pos[4]))};
+  const std::vector<JointIndex> vars = {1, 2, 3};
+  std::vector<Quat> rot = pose.rot;
+  ASSERT_TRUE(turn_knees_towards_toes(pose.s, toe_planted, vars, prior.rot, pose.global, pose.pos, rot));
+  std::vector<Quat> g(rot.size());
+  std::vector<Vec3> p(rot.size());
+  forward_kinematics_frame(pose.s, rot, Vec3(0, 1, 0), {}, g, p);
+  EXPECT_LT((p[3] - pose.pos[3]).norm(), 1e-12);
+  EXPECT_LT((p[4] - pose.pos[4]).norm(), 1e-12);
+  EXPECT_LT(angle_between(g[3], pose.global[3]), 1e-12);
+  EXPECT_NEAR((p[2] - p[1]).norm(), (pose.pos[2] - pose.pos[1]).norm(), 1e-12);
+  const Vec3 line = (p[3] - p[1]).normalized();
+  const auto off = [&](const Vec3& v) { return Vec3(v - v.dot(line) * line); };
+  EXPECT_GT(off(pose.pos[2] - pose.pos[1]).normalized().x(), 0.9) << "the start's knee is to +x";
+  EXPECT_GT(off(p[2] - p[1]).normalized().z(), 0.97) << "now towards the toes: " << off(p[2] - p[1]).transpose();
+  for (const size_t k : {0u, 4u, 5u, 6u}) EXPECT_EQ(rot[k].coeffs(), pose.rot[k].coeffs()) << k;
+
+  const LegPose bent(1.0);  // the knee bent by 52 degrees: its own side stands
+  std::vector<Quat> untouched = pose.rot;
+  EXPECT_FALSE(turn_knees_towards_toes(pose.s, toe_planted, vars, bent.rot, pose.global, pose.pos, untouched));
+  const std::vector<FrameTerm> knee_held = {toe_planted[0], leg_term(point_term(2, pose.pos[2]))};
+  EXPECT_FALSE(turn_knees_towards_toes(pose.s, knee_held, vars, prior.rot, pose.global, pose.pos, untouched));
+  for (size_t k = 0; k < untouched.size(); ++k) EXPECT_EQ(untouched[k].coeffs(), pose.rot[k].coeffs()) << k;
+}
+
 // Soft mode: the plain Levenberg-Marquardt started at the limb's pose, run to a far
 // tighter tolerance, finds no meaningfully lower objective.
 TEST(LimbMinimum, SoftIsThePenaltyMinimum) {

@@ -400,7 +400,7 @@ TEST(WalkContactsFrame13, SoftPlantConvergesInAFewIterations) {
   SolverOptions minimum;
   minimum.knee_towards_toes = false;
   const std::vector<Quat> result = solve(minimum, r);
-  SolverOptions no_limb;
+  SolverOptions no_limb = minimum;
   no_limb.limb_start = false;
   solve(no_limb, plain);
   SolverOptions strict = no_limb;

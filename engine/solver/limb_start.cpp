@@ -290,6 +290,7 @@ KneeSide knee_side(const Vec3& thigh, const Vec3& shin, const Quat& prior_hip, c
   const double bend = std::acos(std::clamp(thigh.normalized().dot((prior_knee * shin).normalized()), -1.0, 1.0));
   constexpr double kStraight = 5.0 * std::numbers::pi / 180, kBent = 20.0 * std::numbers::pi / 180;
   const double t = std::clamp((kBent - bend) / (kBent - kStraight), 0.0, 1.0);
+  if (!(t > 0)) return {};  // bent (or not a number)
   Vec3 toes = toes_direction;
   toes -= toes.dot(line) * line;
   if (!(toes.norm() > 1e-9 * l1)) return {};
@@ -462,10 +463,10 @@ bool turn_knees_towards_toes(const Skeleton& s, std::span<const FrameTerm> terms
     const Quat parent = s.parent(h) == kNoParent ? Quat::Identity() : global[static_cast<size_t>(s.parent(h))];
     const KneeSide side = knee_side(thigh, shin, parent * initial_rotations[hu], initial_rotations[ku],
                                     pos[static_cast<size_t>(tip)] - pos[eu], pos[hu], pos[eu], up);
-    if (side.weight == 0) continue;
+    if (!(side.weight > 0)) continue;
     const Vec3 axis = (pos[eu] - pos[hu]).normalized();
     const double angle = side.weight * angle_about(axis, pos[ku] - pos[hu], side.side, 1e-9 * thigh.norm());
-    if (angle == 0) continue;
+    if (angle == 0 || !std::isfinite(angle)) continue;
     // The knee turned about the line; thigh and shin onto their new directions by the
     // shortest arcs (as step 1 projects: a swivel of the whole leg would twist the thigh,
     // and the knee's hinge with it, by the same angle); the end keeps its world rotation.

@@ -69,8 +69,9 @@ void* allocate_large(std::size_t bytes, std::size_t alignment) {
     // Best fit among the kept mappings, at most twice the size asked for; of equal fits
     // the one freed last, whose lines are the likeliest still in cache: the next clip's
     // first writes to it then hit the cache instead of reading lines from memory. (Taking
-    // the one freed first made each FK 45% slower at 2 threads, when two clips in flight
-    // outgrow the L3: library (b) 0.63 -> 0.58 s per 400k frames with the last.)
+    // the one freed first cost 18% more CPU at 2 threads than at 1, FK 70% more, when two
+    // clips in flight outgrow the L3: library (b) 0.63 -> 0.58 s per 400k frames with the
+    // last.)
     auto best = c.free.end();
     for (auto it = c.free.begin(); it != c.free.end(); ++it) {
       if (it->bytes >= size && it->bytes <= 2 * size && (best == c.free.end() || it->bytes <= best->bytes)) best = it;

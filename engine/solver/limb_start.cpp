@@ -399,7 +399,9 @@ bool limb_minimum(const Skeleton& s, const TwoBoneLimb& limb, std::span<const Fr
 
   // 1. The start projected onto the feasible set (a straight leg's knee towards the toes,
   // 2b); 2. Newton there, the swivel held where 2b sets it.
-  const KneeSide side = knee_towards_toes ? knee_side(f, axis_index(s.up_axis())) : KneeSide{};
+  // Feet only: a plant's limb is a leg (a pinned hand's elbow bends away from its fingers).
+  const bool planted = terms[static_cast<size_t>(limb.end_term)].type == ConstraintType::kPlant;
+  const KneeSide side = knee_towards_toes && planted ? knee_side(f, axis_index(s.up_axis())) : KneeSide{};
   if (out_turned != nullptr) *out_turned = side.weight > 0;
   Quat start[3];
   if (!f.project(start, side.weight == 1 ? side.side : Vec3::Zero())) return false;  // out of reach
@@ -454,7 +456,7 @@ bool turn_knees_towards_toes(const Skeleton& s, std::span<const FrameTerm> terms
     for (const FrameTerm& t : terms) {
       if (!below(t.joint, h)) continue;
       if (!below(t.joint, e)) foot_only = false;
-      if (t.kind == TermKind::kPoint && s.parent(t.joint) == e) tip = t.joint;
+      if (t.kind == TermKind::kPoint && t.type == ConstraintType::kPlant && s.parent(t.joint) == e) tip = t.joint;
     }
     if (!foot_only || tip == kNoParent) continue;
     const auto hu = static_cast<size_t>(h), ku = static_cast<size_t>(k), eu = static_cast<size_t>(e);

@@ -19,7 +19,7 @@
 //      pose moves by the least-norm first-order step that puts the joints there.
 // The set is the whole feasible set near the start, so step 2 ends at the constrained
 // minimum, and step 3 at the penalty minimum to first order in 1 / (lambda weight).
-//   2b. a standing leg (with a tip) whose prior is nearly straight bends its knee towards
+//   2b. a standing leg (a plant, with a tip) whose prior is nearly straight bends its knee towards
 //      the toes: there the prior is the same for a bend in any direction, and its minimum
 //      along the swivel (often sideways) jumped from frame to frame. Step 2 then holds the
 //      swivel there (a prior bent by 5-20 degrees: part of the way; by more: untouched).
@@ -75,7 +75,7 @@ bool limb_minimum(const Skeleton& skeleton, const TwoBoneLimb& limb, std::span<c
 
 // Step 2b on a pose of the full solve (a group that is not a limb: a toe planted alone, a
 // floor in the way): for each standing leg of `variables` (sorted) whose top, hip, is the
-// chain's top (its parent no variable), with a point term on a child of its end (the toes)
+// chain's top (its parent no variable), with a plant's point term on a child of its end (the toes)
 // and no term on the leg above the end, the knee turns about the hip -> end line towards
 // the toes by 2b's weight, thigh and shin following by the shortest arcs; the end keeps its
 // world rotation, so no joint at or below the end moves and every term keeps its residual.

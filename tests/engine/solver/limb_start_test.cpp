@@ -189,11 +189,17 @@ TEST(LimbMinimum, HardMeetsTheTargetsAtAConstrainedMinimum) {
 // to the right to the right (the CMU walk onto the UE mannequin: the stance knee swung
 // 15 cm across from one frame to the next). Now both end at one pose, the knee towards
 // the toes (+z here).
+// Plants only (a pinned hand's elbow bends away from its fingers): pins stay as they were.
+FrameTerm plant(FrameTerm t) {
+  t.type = ConstraintType::kPlant;
+  return leg_term(t);
+}
+
 TEST(LimbMinimum, AStraightLegBendsItsKneeTowardsTheToesFromAnyStart) {
   LegPose leg(0.0);  // every joint at its offsets: the leg straight down, the toes along +z
   const Vec3 ankle_target = leg.pos[3] + Vec3(0.01, 0.06, 0.0);
   const Vec3 toe_target = ankle_target + (leg.pos[4] - leg.pos[3]);
-  const std::vector<FrameTerm> terms = {leg_term(point_term(3, ankle_target)), leg_term(point_term(4, toe_target))};
+  const std::vector<FrameTerm> terms = {plant(point_term(3, ankle_target)), plant(point_term(4, toe_target))};
   const std::vector<JointIndex> vars = {1, 2, 3};
   const auto limb = find_two_bone_limb(leg.s, terms, vars);
   ASSERT_TRUE(limb.has_value());
@@ -226,6 +232,18 @@ TEST(LimbMinimum, AStraightLegBendsItsKneeTowardsTheToesFromAnyStart) {
   EXPECT_GT(off.normalized().z(), 0.97) << "towards the toes (within 14 degrees): " << off.transpose();
   // Without 2b the two starts keep their own sides.
   const Vec3 plain_left = knee_side(solve(-1, false)), plain_right = knee_side(solve(1, false));
+  // A pinned foot (not a plant) is not taken for a leg: the same as with 2b off.
+  const std::vector<FrameTerm> pinned = {leg_term(point_term(3, ankle_target)), leg_term(point_term(4, toe_target))};
+  {
+    LegPose start(0.0);
+    start.rot[1] = so3_exp(Vec3(0, 0, 0.2));
+    start.rot[2] = so3_exp(Vec3(0, 0, -0.4));
+    start.refresh();
+    std::vector<Quat> rot = start.rot;
+    int iterations = 0;
+    ASSERT_TRUE(limb_minimum(leg.s, *limb, pinned, -1.0, leg.rot, start.global, start.pos, rot, iterations));
+    EXPECT_GT(knee_side(rot).x(), 0.02) << "its own side";
+  }
   std::cout << "knee off the line: towards the toes " << off.transpose() << "; plain, from the left "
             << plain_left.transpose() << ", from the right " << plain_right.transpose() << "\n";
   EXPECT_LT(plain_left.x(), -0.02) << plain_left.transpose();
@@ -242,7 +260,8 @@ TEST(TurnKneesTowardsToes, TurnsAStraightPriorsKneeAndMovesNothingBelowIt) {
   pose.rot[1] = so3_exp(Vec3(0, 0, 0.2));  // bent to +x, as a sideways minimum
   pose.rot[2] = so3_exp(Vec3(0, 0, -0.4));
   pose.refresh();
-  const std::vector<FrameTerm> toe_planted = {leg_term(point_term(4, pose.pos[4]))};
+  std::vector<FrameTerm> toe_planted = {leg_term(point_term(4, pose.pos[4]))};
+  toe_planted[0].type = ConstraintType::kPlant;
   const std::vector<JointIndex> vars = {1, 2, 3};
   std::vector<Quat> rot = pose.rot;
   ASSERT_TRUE(turn_knees_towards_toes(pose.s, toe_planted, vars, prior.rot, pose.global, pose.pos, rot));
@@ -264,6 +283,8 @@ TEST(TurnKneesTowardsToes, TurnsAStraightPriorsKneeAndMovesNothingBelowIt) {
   EXPECT_FALSE(turn_knees_towards_toes(pose.s, toe_planted, vars, bent.rot, pose.global, pose.pos, untouched));
   const std::vector<FrameTerm> knee_held = {toe_planted[0], leg_term(point_term(2, pose.pos[2]))};
   EXPECT_FALSE(turn_knees_towards_toes(pose.s, knee_held, vars, prior.rot, pose.global, pose.pos, untouched));
+  const std::vector<FrameTerm> toe_pinned = {leg_term(point_term(4, pose.pos[4]))};  // a pin, not a plant
+  EXPECT_FALSE(turn_knees_towards_toes(pose.s, toe_pinned, vars, prior.rot, pose.global, pose.pos, untouched));
   for (size_t k = 0; k < untouched.size(); ++k) EXPECT_EQ(untouched[k].coeffs(), pose.rot[k].coeffs()) << k;
 }
 

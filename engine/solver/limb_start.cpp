@@ -17,6 +17,20 @@ bool contains(std::span<const JointIndex> sorted, JointIndex j) {
   return std::binary_search(sorted.begin(), sorted.end(), j);
 }
 
+// World rotations of hip and knee that put the knee at `knee` and the end at `end`: from
+// a pose with the hip's world rotation `hip_global` and the knee's local `knee_local`, each
+// bone (`thigh`, `shin`, in its joint's frame) turned onto its new direction by the
+// shortest arc.
+struct HipKnee {
+  Quat hip, knee;
+};
+HipKnee bones_onto(const Vec3& hip_pos, const Quat& hip_global, const Quat& knee_local, const Vec3& thigh,
+                   const Vec3& shin, const Vec3& knee, const Vec3& end) {
+  const Quat hip = (Quat::FromTwoVectors(hip_global * thigh, knee - hip_pos) * hip_global).normalized();
+  const Quat swung = hip * knee_local;
+  return {hip, (Quat::FromTwoVectors(swung * shin, end - knee) * swung).normalized()};
+}
+
 // The start projected onto the feasible set: the knee on its circle in the start's knee
 // plane, each bone turned onto its new direction by the shortest arc.
 struct LimbProjection {
@@ -47,10 +61,9 @@ struct LimbProjection {
     const Vec3 plane = side - side.dot(axis) * axis;
     const Vec3 e1 = plane.norm() > 1e-9 * l1 ? Vec3(plane.normalized()) : Vec3(axis.unitOrthogonal());
     const Vec3 knee = hip_pos + along * axis + radius * e1;
-    const Quat gh = (Quat::FromTwoVectors(hip_global * thigh, knee - hip_pos) * hip_global).normalized();
-    const Quat gk0 = gh * knee_local;
-    const Quat gk = (Quat::FromTwoVectors(gk0 * shin, end_target - knee) * gk0).normalized();
-    out[0] = gh;
+    const HipKnee turned = bones_onto(hip_pos, hip_global, knee_local, thigh, shin, knee, end_target);
+    const Quat& gk = turned.knee;
+    out[0] = turned.hip;
     out[1] = gk;
     if (has_tip) {
       const Quat ge0 = gk * end_local;
@@ -439,11 +452,6 @@ bool turn_knees_towards_toes(const Skeleton& s, std::span<const FrameTerm> terms
                              std::span<const JointIndex> variables, std::span<const Quat> initial_rotations,
                              std::span<const Quat> global, std::span<const Vec3> pos, std::span<Quat> local_rotations) {
   const int up = axis_index(s.up_axis());
-  const auto below = [&](JointIndex j, JointIndex top) {  // j in top's subtree
-    for (; j != kNoParent; j = s.parent(j))
-      if (j == top) return true;
-    return false;
-  };
   bool turned = false;
   for (const JointIndex e : variables) {
     const JointIndex k = s.parent(e);
@@ -454,8 +462,8 @@ bool turn_knees_towards_toes(const Skeleton& s, std::span<const FrameTerm> terms
     JointIndex tip = kNoParent;
     bool foot_only = true;
     for (const FrameTerm& t : terms) {
-      if (!below(t.joint, h)) continue;
-      if (!below(t.joint, e)) foot_only = false;
+      if (!s.is_ancestor_or_self(h, t.joint)) continue;
+      if (!s.is_ancestor_or_self(e, t.joint)) foot_only = false;
       if (t.kind == TermKind::kPoint && t.type == ConstraintType::kPlant && s.parent(t.joint) == e) tip = t.joint;
     }
     if (!foot_only || tip == kNoParent) continue;
@@ -473,12 +481,10 @@ bool turn_knees_towards_toes(const Skeleton& s, std::span<const FrameTerm> terms
     // shortest arcs (as step 1 projects: a swivel of the whole leg would twist the thigh,
     // and the knee's hinge with it, by the same angle); the end keeps its world rotation.
     const Vec3 knee = pos[hu] + Quat(Eigen::AngleAxisd(angle, axis)) * (pos[ku] - pos[hu]);
-    const Quat hip = (Quat::FromTwoVectors(pos[ku] - pos[hu], knee - pos[hu]) * global[hu]).normalized();
-    const Quat swung = hip * local_rotations[ku];
-    const Quat shin_turned = (Quat::FromTwoVectors(swung * shin, pos[eu] - knee) * swung).normalized();
-    local_rotations[hu] = (parent.conjugate() * hip).normalized();
-    local_rotations[ku] = (hip.conjugate() * shin_turned).normalized();
-    local_rotations[eu] = (shin_turned.conjugate() * global[eu]).normalized();
+    const HipKnee leg = bones_onto(pos[hu], global[hu], local_rotations[ku], thigh, shin, knee, pos[eu]);
+    local_rotations[hu] = (parent.conjugate() * leg.hip).normalized();
+    local_rotations[ku] = (leg.hip.conjugate() * leg.knee).normalized();
+    local_rotations[eu] = (leg.knee.conjugate() * global[eu]).normalized();
     turned = true;
   }
   return turned;

@@ -95,7 +95,7 @@ void BM_EulerReaderFastPath(benchmark::State& state) {
       const double* a = planes.data() + static_cast<size_t>(f) * n;
       io::detail::half_angle_sincos_deg(a, s.data(), c.data(), n);
       io::detail::axis_products(s.data(), c.data(), parity.data(), nj, products.data());
-      for (size_t j = 0; j < nj; ++j) out[j] = io::detail::quat_from_products(r.axes[j], products.data(), nj, j);
+      for (size_t j = 0; j < nj; ++j) io::detail::store_quat_from_products(r.axes[j], products.data(), nj, j, out[j]);
       benchmark::DoNotOptimize(out.data());
       benchmark::ClobberMemory();
     }

@@ -684,7 +684,7 @@ void BvhParser::store_frame(const double* row, size_t frame, FrameScratch& s) {
   detail::axis_products(s.sines.data(), s.cosines.data(), rotating_parity_.data(), num_rotating, s.products.data());
   Quat* rotations = motion_.local_rotations.data() + frame * nj;
   for (size_t r = 0; r < num_rotating; ++r)
-    rotations[rotating_joint_[r]] = detail::quat_from_products(rotating_axes_[r], s.products.data(), num_rotating, r);
+    detail::store_quat_from_products(rotating_axes_[r], s.products.data(), num_rotating, r, rotations[rotating_joint_[r]]);
   for (const int j : still_joint_) rotations[j] = Quat::Identity();
   Vec3* slot_out = slot_translations_.data() + frame * slots;
   for (const int j : positioned_joint_) {

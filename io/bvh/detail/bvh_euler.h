@@ -85,14 +85,21 @@ inline void axis_products(const double* __restrict s, const double* __restrict c
   }
 }
 
-// Joint j of n from the planes of axis_products.
-inline Quat quat_from_products(const EulerAxes& axes, const double* products, size_t n, size_t j) {
-  Quat q;
-  double* xyzw = q.coeffs().data();  // coeffs() is x, y, z, w
+// Joint j of n from the planes of axis_products, stored straight into `out`. (Built in a
+// local Quat and copied, its four 8-byte stores at per-joint offsets were read back by one
+// 32-byte load that store forwarding cannot serve: a stall per joint, a third of the
+// reader's Euler conversion.)
+inline void store_quat_from_products(const EulerAxes& axes, const double* products, size_t n, size_t j, Quat& out) {
+  double* xyzw = out.coeffs().data();  // coeffs() is x, y, z, w
   xyzw[3] = products[j];
   xyzw[axes.first] = products[n + j];
   xyzw[axes.second] = products[2 * n + j];
   xyzw[axes.third] = products[3 * n + j];
+}
+
+inline Quat quat_from_products(const EulerAxes& axes, const double* products, size_t n, size_t j) {
+  Quat q;
+  store_quat_from_products(axes, products, n, j, q);
   return q;
 }
 

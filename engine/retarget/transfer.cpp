@@ -5,6 +5,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "engine/math/quat_transpose.h"
 #include "engine/math/so3.h"
 #include "engine/skeleton/measure.h"
 
@@ -37,7 +38,7 @@ Status check_reference(const RetargetPlan& plan, const Motion& reference, const 
 // Quaternion components of kLanes frames side by side, so the per-joint math of the
 // bone_direction transfer runs on SIMD lanes (GCC vectorises the lane loops at -O3).
 constexpr int kLanes = 8;
-struct QuatLanes {
+struct alignas(64) QuatLanes {  // whole cache lines: a 64-byte store or load never splits
   double w[kLanes], x[kLanes], y[kLanes], z[kLanes];
 };
 
@@ -66,6 +67,28 @@ inline void conj_mul_lanes(const QuatLanes& a, const QuatLanes& b, QuatLanes& ou
     out.y[l] = y;
     out.z[l] = z;
   }
+}
+// q / |q| on every lane, negated where w < 0 (the canonical w >= 0 folded into the scale).
+// A function of its own, like the products above: inlined into the joint loop, GCC 12
+// took this loop lane by lane (eight scalar sqrt and divisions, an eighth of the stage).
+inline void normalise_canonical_lanes(QuatLanes& q) {
+#pragma GCC unroll 1
+  for (int l = 0; l < kLanes; ++l) {
+    const double norm = std::sqrt(q.w[l] * q.w[l] + q.x[l] * q.x[l] + q.y[l] * q.y[l] + q.z[l] * q.z[l]);
+    const double scale = (q.w[l] < 0 ? -1.0 : 1.0) / norm;
+    q.w[l] *= scale;
+    q.x[l] *= scale;
+    q.y[l] *= scale;
+    q.z[l] *= scale;
+  }
+}
+// Joint j's global rotations of frames f0 .. f0 + 7 into lanes, when all eight exist and
+// AVX-512 can move them whole; false otherwise (the caller copies them element-wise).
+inline bool gather_lanes(const Poses& poses, long long f0, int n, JointIndex j, QuatLanes& out) {
+  if (n != kLanes) return false;
+  const Quat* rotations[kLanes];
+  for (int l = 0; l < kLanes; ++l) rotations[l] = &poses.global_rotation(f0 + l, j);
+  return quats_to_lanes8(rotations, out.x, out.y, out.z, out.w);
 }
 inline QuatLanes broadcast(const Quat& q) {
   QuatLanes out;
@@ -110,12 +133,14 @@ void transfer_rotations_in_lanes(const RetargetPlan& plan, const std::vector<Qua
       QuatLanes& g = global[ku];
       if (r != kNoParent) {
         QuatLanes ref;
-        for (int l = 0; l < kLanes; ++l) {  // lanes past the clip's end repeat its last frame
-          const Quat& q = reference_poses.global_rotation(f0 + std::min(l, n - 1), r);
-          ref.w[l] = q.w();
-          ref.x[l] = q.x();
-          ref.y[l] = q.y();
-          ref.z[l] = q.z();
+        if (!gather_lanes(reference_poses, f0, n, r, ref)) {
+          for (int l = 0; l < kLanes; ++l) {  // lanes past the clip's end repeat its last frame
+            const Quat& q = reference_poses.global_rotation(f0 + std::min(l, n - 1), r);
+            ref.w[l] = q.w();
+            ref.x[l] = q.x();
+            ref.y[l] = q.y();
+            ref.z[l] = q.z();
+          }
         }
         QuatLanes t;
         mul_lanes(ref, broadcast(align_tail[ku]), t);
@@ -141,17 +166,15 @@ void transfer_rotations_in_lanes(const RetargetPlan& plan, const std::vector<Qua
       } else {
         conj_mul_lanes(global[static_cast<size_t>(p)], g, local);
       }
-      for (int l = 0; l < kLanes; ++l) {
-        const double norm = std::sqrt(local.w[l] * local.w[l] + local.x[l] * local.x[l] + local.y[l] * local.y[l] +
-                                      local.z[l] * local.z[l]);
-        // canonical (w >= 0) folded into the normalising scale.
-        const double scale = (local.w[l] < 0 ? -1.0 : 1.0) / norm;
-        local.w[l] *= scale;
-        local.x[l] *= scale;
-        local.y[l] *= scale;
-        local.z[l] *= scale;
+      normalise_canonical_lanes(local);
+      if (n == kLanes) {  // by 4x4 transposes: element loads of the lanes just stored stall store forwarding
+        for (int l = 0; l < kLanes; l += 4)
+          lanes_to_quats(local.x + l, local.y + l, local.z + l, local.w + l, out_target.rotation(f0 + l, k),
+                         out_target.rotation(f0 + l + 1, k), out_target.rotation(f0 + l + 2, k),
+                         out_target.rotation(f0 + l + 3, k));
+      } else {
+        for (int l = 0; l < n; ++l) out_target.rotation(f0 + l, k) = Quat(local.w[l], local.x[l], local.y[l], local.z[l]);
       }
-      for (int l = 0; l < n; ++l) out_target.rotation(f0 + l, k) = Quat(local.w[l], local.x[l], local.y[l], local.z[l]);
     }
   }
 }

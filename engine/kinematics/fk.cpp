@@ -47,8 +47,10 @@ using SoaQuat4 = detail::SoaQuat<double, 4>;
 using SoaVec4 = detail::SoaVec3<double, 4>;
 
 #if defined(__AVX2__)
-// (The world rotations are written element by element: four 32-byte stores, the way back
-// of quats_to_lanes, measured 10% slower on a 20k-frame clip.)
+// (The world rotations go out by lanes_to_quats, four 32-byte stores. Written element by
+// element, each element load of lanes just stored by a 32-byte store stalled store
+// forwarding; an earlier measurement had the transposes 10% slower, before the lanes were
+// cache-line aligned.)
 // Lanes into four positions (24 bytes each: a 16-byte and an 8-byte store, nothing past them).
 inline void lanes_to_positions(const SoaVec4& p, Vec3& a, Vec3& b, Vec3& c, Vec3& d) {
   const __m256d x = _mm256_loadu_pd(p.x), y = _mm256_loadu_pd(p.y);
@@ -160,24 +162,35 @@ Status forward_kinematics_batched(const Skeleton& skeleton, const Motion& motion
     }
     detail::soa_fk_block<double, L>(n, skeleton.parents().data(), local.data(), trans.data(), global.data(),
                                     pos.data());
-    // SoA -> AoS: positions of a full block by shuffles, everything else element-wise.
-    bool positions_done = false;
+    // SoA -> AoS: a full block by shuffles, a partial one element-wise.
+    bool positions_done = out_pos.empty(), rotations_done = out_global.empty();  // nothing to write: done
 #if defined(__AVX2__)
-    if (full && !out_pos.empty()) {
+    if (full && !positions_done) {
       const size_t o = static_cast<size_t>(b) * nu;
       for (size_t ju = 0; ju < nu; ++ju)
         lanes_to_positions(pos[ju], out_pos[o + ju], out_pos[o + nu + ju], out_pos[o + 2 * nu + ju],
                            out_pos[o + 3 * nu + ju]);
       positions_done = true;
     }
+    if (full && !rotations_done) {
+      const size_t o = static_cast<size_t>(b) * nu;
+      for (size_t ju = 0; ju < nu; ++ju) {
+        const SQ& g = global[ju];
+        lanes_to_quats(g.x, g.y, g.z, g.w, out_global[o + ju], out_global[o + nu + ju], out_global[o + 2 * nu + ju],
+                       out_global[o + 3 * nu + ju]);
+      }
+      rotations_done = true;
+    }
 #endif
-    for (int l = 0; l < lanes; ++l) {
-      const size_t o = static_cast<size_t>(b + l) * nu;
-      for (int j = 0; j < n; ++j) {
-        const auto ju = static_cast<size_t>(j);
-        if (!out_global.empty())
-          out_global[o + ju] = Quat(global[ju].w[l], global[ju].x[l], global[ju].y[l], global[ju].z[l]);
-        if (!out_pos.empty() && !positions_done) out_pos[o + ju] = Vec3(pos[ju].x[l], pos[ju].y[l], pos[ju].z[l]);
+    if (!positions_done || !rotations_done) {
+      for (int l = 0; l < lanes; ++l) {
+        const size_t o = static_cast<size_t>(b + l) * nu;
+        for (int j = 0; j < n; ++j) {
+          const auto ju = static_cast<size_t>(j);
+          if (!rotations_done)
+            out_global[o + ju] = Quat(global[ju].w[l], global[ju].x[l], global[ju].y[l], global[ju].z[l]);
+          if (!positions_done) out_pos[o + ju] = Vec3(pos[ju].x[l], pos[ju].y[l], pos[ju].z[l]);
+        }
       }
     }
   }

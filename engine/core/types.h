@@ -5,6 +5,8 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 
+#include "engine/core/detail/quat_product_avx.h"
+
 namespace motionmill {
 
 using Vec3 = Eigen::Vector3d;

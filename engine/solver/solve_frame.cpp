@@ -12,6 +12,10 @@
 #include <numbers>
 #include <string>
 
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
+
 #include "engine/kinematics/fk.h"
 #include "engine/math/so3.h"
 #include "engine/skeleton/measure.h"
@@ -149,6 +153,19 @@ void add_point_hessian(const Skeleton& s, JointIndex joint, const Vec3& u, const
 // Forward kinematics of `joints` only (index order, so parents first; each joint's parent
 // either listed or already posed), with the root translation `t` and per-frame local
 // translations `local_t` (or the offsets when empty).
+// dst = q by one 32-byte store. The next joint reads its parent's rotation back at once,
+// also as 16 bytes at offset 8 (GCC pairs y and z): from the two 16-byte stores of Eigen's
+// product that load could not be forwarded and waited for the stores to reach the cache,
+// a third of this function's time.
+inline void store_whole(const Quat& q, Quat& dst) {
+#if defined(__AVX__)
+  const double* c = q.coeffs().data();
+  _mm256_storeu_pd(dst.coeffs().data(), _mm256_set_m128d(_mm_loadu_pd(c + 2), _mm_loadu_pd(c)));
+#else
+  dst = q;
+#endif
+}
+
 void pose_joints(const Skeleton& s, std::span<const JointIndex> joints, std::span<const Quat> rot, const Vec3& t,
                  std::span<const Vec3> local_t, std::span<Quat> global, std::span<Vec3> pos) {
   const bool has_t = !local_t.empty();
@@ -161,7 +178,7 @@ void pose_joints(const Skeleton& s, std::span<const JointIndex> joints, std::spa
     }
     const auto p = static_cast<size_t>(s.parent(j));
     pos[ju] = pos[p] + global[p] * (has_t ? local_t[ju] : s.offset(j));
-    global[ju] = global[p] * rot[ju];
+    store_whole(global[p] * rot[ju], global[ju]);
   }
 }
 

@@ -154,9 +154,10 @@ void add_point_hessian(const Skeleton& s, JointIndex joint, const Vec3& u, const
 // either listed or already posed), with the root translation `t` and per-frame local
 // translations `local_t` (or the offsets when empty).
 // dst = q by one 32-byte store. The next joint reads its parent's rotation back at once,
-// also as 16 bytes at offset 8 (GCC pairs y and z): from the two 16-byte stores of Eigen's
-// product that load could not be forwarded and waited for the stores to reach the cache,
-// a third of this function's time.
+// also as 16 bytes at offset 8 (GCC pairs y and z), which a copy in 16-byte halves cannot
+// forward: the load waits for the stores to reach the cache. Eigen's product alone made
+// that a third of this function's time; with its result stored whole (engine/core/detail/
+// quat_product_avx.h) the plain assignment still measured 5% slower in BM_RefineClipFeet.
 inline void store_whole(const Quat& q, Quat& dst) {
 #if defined(__AVX__)
   const double* c = q.coeffs().data();

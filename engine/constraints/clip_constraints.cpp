@@ -491,26 +491,41 @@ std::vector<Vec3> plant_anchors(const std::vector<Constraint>& cs, const Constra
 }
 
 // The distance from the hip a leg of length `leg` holds an ankle target at distance d
-// to: d itself up to (1 - kSoftReach) of the length, then eased towards the length. The
-// ease is C1 (a hard clamp would start moving the foot with a kink in its velocity, i.e.
-// an acceleration spike at the frame it starts).
-double eased_reach(double d, double leg) {
-  constexpr double kSoftReach = 0.002;
-  const double width = kSoftReach * leg, knee = kStraight * leg - width;
+// to: d itself up to (1 - soft) of the length, then eased towards the length. The ease is
+// C1 (a hard clamp would start moving the foot with a kink in its velocity, i.e. an
+// acceleration spike at the frame it starts).
+double eased_reach(double d, double leg, double soft) {
+  const double width = soft * leg, knee = kStraight * leg - width;
   return d <= knee ? d : knee + width * (1.0 - std::exp(-(d - knee) / width));
 }
 
+// The ease's width (a fraction of the leg) on a frame of ramp factor s (span_ramp): 0.2%
+// on the span, where the contact is held and its leg may need all of its reach; on a ramp
+// up to 1.2% half-way, back to 0.2% at both ends (continuous in time). A ramp's target lies
+// part-way to an anchor that the hip has not reached yet (landing) or has left (take-off),
+// often beyond the leg; eased over 0.2% only, the knee snapped nearly straight and bent
+// again at the span (meta27's walk onto Mixamo: 162 -> 179 -> 149 degrees over a 12-frame
+// ramp, the transfer 162 -> 148), since near full reach the knee angle moves as
+// 1 / sqrt(reach - d). Over the contacts survey (8 clips onto 4 bodies and legs x0.8 /
+// x1.2) the largest knee jerk fell 1.3-1.9x on that walk, 1.1-1.4x on the jumping jacks,
+// and rose on one case (6%); no planted joint moved. (A ramp peak of 1% measured better
+// than 0.5%, 2% or 4%.)
+double reach_softness(double s) {
+  constexpr double kSpanSoftness = 0.002, kRampSoftness = 0.01;
+  return kSpanSoftness + kRampSoftness * 4.0 * s * (1.0 - s);
+}
+
 // The rigid foot (ankle target `ankle`, toe target `toe`) moved the least until the ankle
-// is eased_reach(|ankle - hip|) from the hip of a leg of length `leg`: a turn about the toe
-// by theta towards the hip, then a shift of both joints by s straight at the hip, over
-// theta minimising toe_weight * s^2 + |ankle move|^2 (toe_weight 0: the shift alone, the
-// least move of the ankle). Turning alone jumps where the foot is nearly in line with the
-// leg (a toe-first landing: only a large turn shortens the reach there); shifting alone
-// lets a planted toe slide; the weighted least move turns where turning is cheap.
+// is eased_reach(|ankle - hip|, leg, soft) from the hip of a leg of length `leg`: a turn
+// about the toe by theta towards the hip, then a shift of both joints by s straight at the
+// hip, over theta minimising toe_weight * s^2 + |ankle move|^2 (toe_weight 0: the shift
+// alone, the least move of the ankle). Turning alone jumps where the foot is nearly in line
+// with the leg (a toe-first landing: only a large turn shortens the reach there); shifting
+// alone lets a planted toe slide; the weighted least move turns where turning is cheap.
 // Deterministic: a fixed grid, then golden-section refinement.
-void fit_foot_into_reach(const Vec3& hip, double leg, double toe_weight, Vec3& ankle, Vec3& toe) {
+void fit_foot_into_reach(const Vec3& hip, double leg, double soft, double toe_weight, Vec3& ankle, Vec3& toe) {
   const Vec3 foot = ankle - toe, to_hip = hip - toe;
-  const double d = (ankle - hip).norm(), radius = eased_reach(d, leg);
+  const double d = (ankle - hip).norm(), radius = eased_reach(d, leg, soft);
   if (!(d > radius) || !(radius > 0)) return;
   const double length = foot.norm();
   Vec3 axis = foot.cross(to_hip);
@@ -615,10 +630,11 @@ void add_foot_pair(const Skeleton& s, const std::vector<Constraint>& cs, size_t 
       // toe-first landing far ahead of the contact (jumping_fair1's jitter_ratio 5.6 -> 10).
       const double toe_weight = 100.0 * std::pow(s_lead, 8);
       const Vec3& h = unc.position(f, leg.hip);
+      const double soft = reach_softness(s_lead);
       if (jl == ankle)
-        fit_foot_into_reach(h, leg.length, toe_weight, lead_fitted, follow_target);
+        fit_foot_into_reach(h, leg.length, soft, toe_weight, lead_fitted, follow_target);
       else
-        fit_foot_into_reach(h, leg.length, toe_weight, follow_target, lead_fitted);
+        fit_foot_into_reach(h, leg.length, soft, toe_weight, follow_target, lead_fitted);
     }
     // Constraint order within the frame, as for every other constraint.
     for (size_t which : {std::min(a, b), std::max(a, b)}) {

@@ -365,6 +365,39 @@ TEST(CliRetarget, FootContactsBendAStraightStanceKneeWithoutJumps) {
   EXPECT_LT(contacts, 1.2 * transfer);
 }
 
+// A ramp into a toe plant whose anchor is beyond the leg while the hip travels on: meta27's
+// walk onto the Mixamo layout. With the reach eased over 0.2% of the leg on the ramps, as on
+// the spans, the stance knee snapped to 179 degrees and bent back to 149 within 12 frames
+// (largest knee second difference 15.2x the transfer's); eased over up to 1.2% half-way
+// through a ramp, it peaks at 172 (9.3x; the rest is the planted foot's own geometry).
+TEST(CliRetarget, AFootRampingIntoAnOutOfReachPlantDoesNotSnapItsKneeStraight) {
+  TempDir dir;
+  const std::string config = feet_config(dir);
+  const auto largest_knee_jerk = [&](const std::vector<std::string>& extra, const std::string& name) -> double {
+    const std::string out = dir / (name + ".h5");
+    std::vector<std::string> args = {"retarget", data_path("bvh/meta27_walk_clap.bvh"), "-o", out,
+                                     "--target-skeleton", data_path("skeletons/mixamo_layout.toml")};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const std::optional<ArchivedClip> got = run_and_read_clip(args, out, "meta27_walk_clap");
+    EXPECT_TRUE(got.has_value()) << name;
+    if (!got) return INFINITY;
+    const int J = got->skeleton.num_joints();
+    double worst = 0;
+    for (const std::string knee : {"mixamorig:LeftLeg", "mixamorig:RightLeg"}) {
+      const auto k = static_cast<size_t>(*got->skeleton.find(knee));
+      const auto at = [&](long long f) { return got->clip.positions[static_cast<size_t>(f * J) + k]; };
+      for (long long f = 1; f + 1 < got->clip.motion.num_frames(); ++f)
+        worst = std::max(worst, (at(f + 1) - 2 * at(f) + at(f - 1)).norm());
+    }
+    return worst;
+  };
+  const double transfer = largest_knee_jerk({}, "transfer");
+  const double contacts = largest_knee_jerk({"--config", config}, "contacts");
+  std::cout << "largest knee second difference: transfer " << transfer << ", with contacts " << contacts << " ("
+            << contacts / transfer << "x)\n";
+  EXPECT_LT(contacts, 11.0 * transfer);
+}
+
 // The same two files without rigs: each side's names are recognised as a shipped preset's
 // (cmu_adcmu, cmu), so the run pairs the bodies as the explicit rigs do, to the bit, and
 // says so. Joint names alone would pair the adcmu "LeftShoulder" (an upper arm) with the

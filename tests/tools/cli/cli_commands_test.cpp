@@ -331,6 +331,30 @@ TEST(CliRetarget, FootContactsLetTheAnkleDipAtHeelStrike) {
   }
 }
 
+// The largest second difference of the `knees`' positions, centred on frame `first` on, for a
+// retarget of tests/data/bvh/CLIP.bvh onto skeletons/TARGET.toml with `extra` arguments
+// (INFINITY if the run fails).
+double largest_knee_jerk(const TempDir& dir, const std::string& clip, const std::string& target,
+                         const std::vector<std::string>& knees, long long first,
+                         const std::vector<std::string>& extra, const std::string& name) {
+  const std::string out = dir / (name + ".h5");
+  std::vector<std::string> args = {"retarget", data_path("bvh/" + clip + ".bvh"), "-o", out,
+                                   "--target-skeleton", data_path("skeletons/" + target + ".toml")};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const std::optional<ArchivedClip> got = run_and_read_clip(args, out, clip);
+  EXPECT_TRUE(got.has_value()) << name;
+  if (!got) return INFINITY;
+  const int J = got->skeleton.num_joints();
+  double worst = 0;
+  for (const std::string& knee : knees) {
+    const auto k = static_cast<size_t>(*got->skeleton.find(knee));
+    const auto at = [&](long long f) { return got->clip.positions[static_cast<size_t>(f * J) + k]; };
+    for (long long f = std::max(1LL, first); f + 1 < got->clip.motion.num_frames(); ++f)
+      worst = std::max(worst, (at(f + 1) - 2 * at(f) + at(f - 1)).norm());
+  }
+  return worst;
+}
+
 // The CMU walk onto the Unreal layout with foot contacts: at mid-stance the floor lifts
 // the planted foot about 2 cm while the transfer's leg is straight, so the knee must bend,
 // and a straight leg has no side to bend to. The stance knee swung 10-15 cm across from
@@ -340,27 +364,14 @@ TEST(CliRetarget, FootContactsLetTheAnkleDipAtHeelStrike) {
 TEST(CliRetarget, FootContactsBendAStraightStanceKneeWithoutJumps) {
   TempDir dir;
   const std::string config = feet_config(dir);
-  const auto largest_knee_jerk = [&](const std::vector<std::string>& extra, const std::string& name) -> double {
-    const std::string out = dir / (name + ".h5");
-    std::vector<std::string> args = {"retarget", data_path("bvh/cmu_12_01_walk_cgspeed.bvh"), "-o", out,
-                                     "--target-skeleton", data_path("skeletons/ue_mannequin_layout.toml")};
-    args.insert(args.end(), extra.begin(), extra.end());
-    const std::optional<ArchivedClip> got = run_and_read_clip(args, out, "cmu_12_01_walk_cgspeed");
-    EXPECT_TRUE(got.has_value()) << name;
-    if (!got) return INFINITY;
-    const int J = got->skeleton.num_joints();
-    double worst = 0;
-    for (const std::string knee : {"calf_l", "calf_r"}) {
-      const auto k = static_cast<size_t>(*got->skeleton.find(knee));
-      const auto at = [&](long long f) { return got->clip.positions[static_cast<size_t>(f * J) + k]; };
-      // From frame 1: the file's frame 0 is a T-pose.
-      for (long long f = 2; f + 1 < got->clip.motion.num_frames(); ++f)
-        worst = std::max(worst, (at(f + 1) - 2 * at(f) + at(f - 1)).norm());
-    }
-    return worst;
+  // Second differences centred on frame 2 and later (they read frame 1 on): the file's
+  // frame 0 is a T-pose.
+  const auto jerk = [&](const std::vector<std::string>& extra, const std::string& name) {
+    return largest_knee_jerk(dir, "cmu_12_01_walk_cgspeed", "ue_mannequin_layout", {"calf_l", "calf_r"}, 2, extra,
+                             name);
   };
-  const double transfer = largest_knee_jerk({}, "transfer");
-  const double contacts = largest_knee_jerk({"--config", config}, "contacts");
+  const double transfer = jerk({}, "transfer");
+  const double contacts = jerk({"--config", config}, "contacts");
   std::cout << "largest knee second difference (cm): transfer " << transfer << ", with contacts " << contacts << "\n";
   EXPECT_LT(contacts, 1.2 * transfer);
 }
@@ -373,26 +384,12 @@ TEST(CliRetarget, FootContactsBendAStraightStanceKneeWithoutJumps) {
 TEST(CliRetarget, AFootRampingIntoAnOutOfReachPlantDoesNotSnapItsKneeStraight) {
   TempDir dir;
   const std::string config = feet_config(dir);
-  const auto largest_knee_jerk = [&](const std::vector<std::string>& extra, const std::string& name) -> double {
-    const std::string out = dir / (name + ".h5");
-    std::vector<std::string> args = {"retarget", data_path("bvh/meta27_walk_clap.bvh"), "-o", out,
-                                     "--target-skeleton", data_path("skeletons/mixamo_layout.toml")};
-    args.insert(args.end(), extra.begin(), extra.end());
-    const std::optional<ArchivedClip> got = run_and_read_clip(args, out, "meta27_walk_clap");
-    EXPECT_TRUE(got.has_value()) << name;
-    if (!got) return INFINITY;
-    const int J = got->skeleton.num_joints();
-    double worst = 0;
-    for (const std::string knee : {"mixamorig:LeftLeg", "mixamorig:RightLeg"}) {
-      const auto k = static_cast<size_t>(*got->skeleton.find(knee));
-      const auto at = [&](long long f) { return got->clip.positions[static_cast<size_t>(f * J) + k]; };
-      for (long long f = 1; f + 1 < got->clip.motion.num_frames(); ++f)
-        worst = std::max(worst, (at(f + 1) - 2 * at(f) + at(f - 1)).norm());
-    }
-    return worst;
+  const auto jerk = [&](const std::vector<std::string>& extra, const std::string& name) {
+    return largest_knee_jerk(dir, "meta27_walk_clap", "mixamo_layout", {"mixamorig:LeftLeg", "mixamorig:RightLeg"}, 1,
+                             extra, name);
   };
-  const double transfer = largest_knee_jerk({}, "transfer");
-  const double contacts = largest_knee_jerk({"--config", config}, "contacts");
+  const double transfer = jerk({}, "transfer");
+  const double contacts = jerk({"--config", config}, "contacts");
   std::cout << "largest knee second difference: transfer " << transfer << ", with contacts " << contacts << " ("
             << contacts / transfer << "x)\n";
   EXPECT_LT(contacts, 11.0 * transfer);

@@ -78,24 +78,26 @@ void BM_EulerReaderFastPath(benchmark::State& state) {
   const EulerRows& r = rows();
   if (!r.error.empty()) return state.SkipWithError(r.error.c_str());
   const auto nj = static_cast<size_t>(r.joints);
-  const size_t n = 3 * nj;
-  // The reader's layout: a row's angles in three planes (p-th declared angle of every joint).
-  std::vector<double> planes(r.degrees.size());
+  const size_t stride = io::detail::plane_stride(nj), n = 3 * stride;
+  // The reader's layout: a row's angles in three planes (p-th declared angle of every joint),
+  // each padded to plane_stride.
+  std::vector<double> planes(static_cast<size_t>(r.frames) * n, 0.0);
   for (long long f = 0; f < r.frames; ++f) {
-    const size_t base = static_cast<size_t>(f) * n;
+    const size_t base = static_cast<size_t>(f) * n, in = static_cast<size_t>(f) * 3 * nj;
     for (size_t j = 0; j < nj; ++j)
-      for (size_t p = 0; p < 3; ++p) planes[base + p * nj + j] = r.degrees[base + 3 * j + p];
+      for (size_t p = 0; p < 3; ++p) planes[base + p * stride + j] = r.degrees[in + 3 * j + p];
   }
   std::vector<double> parity(nj);
   for (size_t j = 0; j < nj; ++j) parity[j] = io::detail::axes_parity(r.axes[j]);
-  std::vector<double> s(n), c(n), products(4 * nj);
+  std::vector<double> s(n), c(n), products(4 * stride);
   std::vector<Quat> out(nj);
   for (auto _ : state) {
     for (long long f = 0; f < r.frames; ++f) {
       const double* a = planes.data() + static_cast<size_t>(f) * n;
       io::detail::half_angle_sincos_deg(a, s.data(), c.data(), n);
-      io::detail::axis_products(s.data(), c.data(), parity.data(), nj, products.data());
-      for (size_t j = 0; j < nj; ++j) io::detail::store_quat_from_products(r.axes[j], products.data(), nj, j, out[j]);
+      io::detail::axis_products(s.data(), c.data(), parity.data(), nj, stride, products.data());
+      for (size_t j = 0; j < nj; ++j)
+        io::detail::store_quat_from_products(r.axes[j], products.data(), stride, j, out[j]);
       benchmark::DoNotOptimize(out.data());
       benchmark::ClobberMemory();
     }

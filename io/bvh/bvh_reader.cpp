@@ -662,10 +662,11 @@ Status BvhParser::translation_error(long long frame, long long line, const char*
 BvhParser::FrameScratch BvhParser::make_scratch() const {
   FrameScratch s;
   s.row.assign(static_cast<size_t>(num_values_) + 1, 0.0);
-  s.angles.resize(angle_source_.size());
-  s.sines.resize(angle_source_.size());
-  s.cosines.resize(angle_source_.size());
-  s.products.resize(rotating_joint_.size() * 4);
+  const size_t stride = detail::plane_stride(rotating_joint_.size());
+  s.angles.assign(3 * stride, 0.0);  // the padding stays 0: finite, and never read back
+  s.sines.resize(3 * stride);
+  s.cosines.resize(3 * stride);
+  s.products.resize(4 * stride);
   s.animated.assign(desc_.joints.size(), 0);
   return s;
 }
@@ -675,16 +676,18 @@ BvhParser::FrameScratch BvhParser::make_scratch() const {
 void BvhParser::store_frame(const double* row, size_t frame, FrameScratch& s) {
   const size_t nj = plans_.size();
   const auto slots = static_cast<size_t>(num_position_slots_);
-  const size_t num_angles = angle_source_.size();
   const size_t num_rotating = rotating_joint_.size();
+  const size_t stride = detail::plane_stride(num_rotating);
   const int* src = angle_source_.data();
   double* angles = s.angles.data();
-  for (size_t a = 0; a < num_angles; ++a) angles[a] = row[src[a]];
-  detail::half_angle_sincos_deg(angles, s.sines.data(), s.cosines.data(), num_angles);
-  detail::axis_products(s.sines.data(), s.cosines.data(), rotating_parity_.data(), num_rotating, s.products.data());
+  for (size_t p = 0; p < 3; ++p)
+    for (size_t r = 0; r < num_rotating; ++r) angles[p * stride + r] = row[src[p * num_rotating + r]];
+  detail::half_angle_sincos_deg(angles, s.sines.data(), s.cosines.data(), 3 * stride);
+  detail::axis_products(s.sines.data(), s.cosines.data(), rotating_parity_.data(), num_rotating, stride,
+                        s.products.data());
   Quat* rotations = motion_.local_rotations.data() + frame * nj;
   for (size_t r = 0; r < num_rotating; ++r)
-    detail::store_quat_from_products(rotating_axes_[r], s.products.data(), num_rotating, r, rotations[rotating_joint_[r]]);
+    detail::store_quat_from_products(rotating_axes_[r], s.products.data(), stride, r, rotations[rotating_joint_[r]]);
   for (const int j : still_joint_) rotations[j] = Quat::Identity();
   Vec3* slot_out = slot_translations_.data() + frame * slots;
   for (const int j : positioned_joint_) {

@@ -8,7 +8,8 @@
 //      k mod 4. Exact multiples of 180 degrees give exact 0 and +-1. Angles of 1e6 degrees and
 //      more take libm (the reduction is clamped for them so the loop stays branch-free).
 //   2. axis_products: R_first * R_second * R_third expanded once for any three distinct axes
-//      (16 products, no full quaternion multiplications), over all the joints of a row.
+//      (16 products, no full quaternion multiplications), over all the joints of a row, in
+//      planes padded to plane_stride.
 // Both are pure functions of their inputs: the serial and the parallel reader get the same bits.
 
 #include <algorithm>
@@ -72,29 +73,39 @@ inline double axes_parity(const EulerAxes& axes) { return (axes.second - axes.fi
 //   w = c0 c1 c2 - p s0 s1 s2,   first  = s0 c1 c2 + p c0 s1 s2,
 //   second = c0 s1 c2 - p s0 c1 s2,   third = c0 c1 s2 + p s0 s1 c2.
 inline void axis_products(const double* __restrict s, const double* __restrict c, const double* __restrict parity,
-                          size_t n, double* __restrict out) {
+                          size_t n, size_t stride, double* __restrict out) {
   for (size_t j = 0; j < n; ++j) {
-    const double s0 = s[j], s1 = s[n + j], s2 = s[2 * n + j];
-    const double c0 = c[j], c1 = c[n + j], c2 = c[2 * n + j];
+    const double s0 = s[j], s1 = s[stride + j], s2 = s[2 * stride + j];
+    const double c0 = c[j], c1 = c[stride + j], c2 = c[2 * stride + j];
     const double p = parity[j];
     const double c0c1 = c0 * c1, s0s1 = s0 * s1, c0s1 = c0 * s1, s0c1 = s0 * c1;
     out[j] = c0c1 * c2 - p * (s0s1 * s2);
-    out[n + j] = s0c1 * c2 + p * (c0s1 * s2);
-    out[2 * n + j] = c0s1 * c2 - p * (s0c1 * s2);
-    out[3 * n + j] = c0c1 * s2 + p * (s0s1 * c2);
+    out[stride + j] = s0c1 * c2 + p * (c0s1 * s2);
+    out[2 * stride + j] = c0s1 * c2 - p * (s0c1 * s2);
+    out[3 * stride + j] = c0c1 * s2 + p * (s0s1 * c2);
   }
 }
+inline void axis_products(const double* __restrict s, const double* __restrict c, const double* __restrict parity,
+                          size_t n, double* __restrict out) {
+  axis_products(s, c, parity, n, n, out);
+}
 
-// Joint j of n from the planes of axis_products, stored straight into `out`. (Built in a
-// local Quat and copied, its four 8-byte stores at per-joint offsets were read back by one
-// 32-byte load that store forwarding cannot serve: a stall per joint, a third of the
-// reader's Euler conversion.)
-inline void store_quat_from_products(const EulerAxes& axes, const double* products, size_t n, size_t j, Quat& out) {
+// Planes of n values padded to this stride: each plane then starts where a vector store of
+// the loop before it started, so that the next loop's vector loads of a plane are each
+// served by one store (a load spanning two stores is not forwarded: it waits for both to
+// reach the cache).
+inline size_t plane_stride(size_t n) { return (n + 7) / 8 * 8; }
+
+// Joint j from the planes of axis_products (plane stride `stride`), stored straight into
+// `out`. (Built in a local Quat and copied, its four 8-byte stores at per-joint offsets were
+// read back by one 32-byte load that store forwarding cannot serve: a stall per joint, a
+// third of the reader's Euler conversion.)
+inline void store_quat_from_products(const EulerAxes& axes, const double* products, size_t stride, size_t j, Quat& out) {
   double* xyzw = out.coeffs().data();  // coeffs() is x, y, z, w
   xyzw[3] = products[j];
-  xyzw[axes.first] = products[n + j];
-  xyzw[axes.second] = products[2 * n + j];
-  xyzw[axes.third] = products[3 * n + j];
+  xyzw[axes.first] = products[stride + j];
+  xyzw[axes.second] = products[2 * stride + j];
+  xyzw[axes.third] = products[3 * stride + j];
 }
 
 inline Quat quat_from_products(const EulerAxes& axes, const double* products, size_t n, size_t j) {

@@ -1,5 +1,5 @@
 #pragma once
-// Four quaternions into SIMD lanes and back: x[l], y[l], z[l], w[l] of quaternion l. A 4x4
+// Quaternions into SIMD lanes and back: x[l], y[l], z[l], w[l] of quaternion l. A 4x4
 // transpose in eight AVX2 shuffles where the compiler made sixteen element copies (most
 // of the batched FK's time); element-wise without AVX2. Pure data movement: the same bits.
 

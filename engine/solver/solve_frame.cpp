@@ -150,9 +150,6 @@ void add_point_hessian(const Skeleton& s, JointIndex joint, const Vec3& u, const
   }
 }
 
-// Forward kinematics of `joints` only (index order, so parents first; each joint's parent
-// either listed or already posed), with the root translation `t` and per-frame local
-// translations `local_t` (or the offsets when empty).
 // dst = q by one 32-byte store. The next joint reads its parent's rotation back at once,
 // also as 16 bytes at offset 8 (GCC pairs y and z), which a copy in 16-byte halves cannot
 // forward: the load waits for the stores to reach the cache. Eigen's product alone made
@@ -167,6 +164,9 @@ inline void store_whole(const Quat& q, Quat& dst) {
 #endif
 }
 
+// Forward kinematics of `joints` only (index order, so parents first; each joint's parent
+// either listed or already posed), with the root translation `t` and per-frame local
+// translations `local_t` (or the offsets when empty).
 void pose_joints(const Skeleton& s, std::span<const JointIndex> joints, std::span<const Quat> rot, const Vec3& t,
                  std::span<const Vec3> local_t, std::span<Quat> global, std::span<Vec3> pos) {
   const bool has_t = !local_t.empty();

@@ -66,10 +66,16 @@ inline void half_angle_sincos_deg(const double* __restrict deg, double* __restri
 // -1 otherwise.
 inline double axes_parity(const EulerAxes& axes) { return (axes.second - axes.first + 3) % 3 == 1 ? 1.0 : -1.0; }
 
-// For n joints, with s, c = [3][n] half-angle sines and cosines (plane p = the p-th declared
-// angle of every joint) and parity[n] = axes_parity of each joint's axes: the quaternion
-// R_first * R_second * R_third as out = [4][n] planes (w, then the first, second and third
-// axis' components). With e_a e_b = p e_c, e_b e_c = p e_a, e_a e_c = -p e_b:
+// Planes of n values padded to this stride: each plane then starts where a vector store of
+// the loop before it started, so that the next loop's vector loads of a plane are each
+// served by one store (a load spanning two stores is not forwarded: it waits for both to
+// reach the cache).
+inline size_t plane_stride(size_t n) { return (n + 7) / 8 * 8; }
+
+// For n joints, with s, c = [3][stride] half-angle sines and cosines (plane p = the p-th
+// declared angle of every joint, in its first n values) and parity[n] = axes_parity of each
+// joint's axes: the quaternion R_first * R_second * R_third as out = [4][stride] planes (w,
+// then the first, second and third axis' components). With e_a e_b = p e_c, e_b e_c = p e_a, e_a e_c = -p e_b:
 //   w = c0 c1 c2 - p s0 s1 s2,   first  = s0 c1 c2 + p c0 s1 s2,
 //   second = c0 s1 c2 - p s0 c1 s2,   third = c0 c1 s2 + p s0 s1 c2.
 inline void axis_products(const double* __restrict s, const double* __restrict c, const double* __restrict parity,
@@ -85,16 +91,11 @@ inline void axis_products(const double* __restrict s, const double* __restrict c
     out[3 * stride + j] = c0c1 * s2 + p * (s0s1 * c2);
   }
 }
+// The same with unpadded planes (stride n).
 inline void axis_products(const double* __restrict s, const double* __restrict c, const double* __restrict parity,
                           size_t n, double* __restrict out) {
   axis_products(s, c, parity, n, n, out);
 }
-
-// Planes of n values padded to this stride: each plane then starts where a vector store of
-// the loop before it started, so that the next loop's vector loads of a plane are each
-// served by one store (a load spanning two stores is not forwarded: it waits for both to
-// reach the cache).
-inline size_t plane_stride(size_t n) { return (n + 7) / 8 * 8; }
 
 // Joint j from the planes of axis_products (plane stride `stride`), stored straight into
 // `out`. (Built in a local Quat and copied, its four 8-byte stores at per-joint offsets were

@@ -14,6 +14,7 @@
 #include "io/bvh/bvh_reader.h"
 #include "io/bvh/detail/bvh_number.h"
 #include "io/common/text_file.h"
+#include "io/hdf5/sha256.h"
 
 namespace motionmill::bench {
 namespace {
@@ -68,6 +69,33 @@ void BM_BvhParse(benchmark::State& state) {
   for (auto _ : state) {
     Result<io::BvhData> d = io::parse_bvh(c.text, "bench.bvh");
     benchmark::DoNotOptimize(d);
+  }
+  set_counters(state, c);
+}
+
+// The parse plus the file's SHA-256 (the archive's source_sha256): hashed in step with the
+// parse (BvhReadOptions::hash_sha256, what a library run does), and parsed then hashed in
+// a separate pass (OpenSSL). Their difference to BM_BvhParse is the hash's cost.
+void BM_BvhParseHashed(benchmark::State& state) {
+  const Clip& c = clip(static_cast<int>(state.range(0)));
+  if (c.frames == 0) return state.SkipWithError("clip missing or unreadable");
+  io::BvhReadOptions options;
+  options.hash_sha256 = true;
+  for (auto _ : state) {
+    Result<io::BvhData> d = io::parse_bvh(c.text, "bench.bvh", options);
+    benchmark::DoNotOptimize(d);
+  }
+  set_counters(state, c);
+}
+
+void BM_BvhParseThenSha256(benchmark::State& state) {
+  const Clip& c = clip(static_cast<int>(state.range(0)));
+  if (c.frames == 0) return state.SkipWithError("clip missing or unreadable");
+  for (auto _ : state) {
+    Result<io::BvhData> d = io::parse_bvh(c.text, "bench.bvh");
+    std::string digest = io::sha256_hex(c.text);
+    benchmark::DoNotOptimize(d);
+    benchmark::DoNotOptimize(digest);
   }
   set_counters(state, c);
 }
@@ -180,6 +208,8 @@ void BM_BvhParseLong(benchmark::State& state) {
 
 BENCHMARK(BM_BvhParseLong)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_BvhParse)->DenseRange(0, static_cast<int>(std::size(kClips)) - 1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BvhParseHashed)->DenseRange(0, static_cast<int>(std::size(kClips)) - 1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BvhParseThenSha256)->DenseRange(0, static_cast<int>(std::size(kClips)) - 1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FromCharsLimit)->DenseRange(0, static_cast<int>(std::size(kClips)) - 1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FastPathLimit)->DenseRange(0, static_cast<int>(std::size(kClips)) - 1)->Unit(benchmark::kMillisecond);
 

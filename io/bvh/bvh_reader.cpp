@@ -8,14 +8,17 @@
 #include <cstdlib>
 #include <filesystem>
 #include <cstring>
+#include <optional>
 #include <unordered_map>
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include "engine/skeleton/measure.h"
 #include "io/bvh/bvh_up_axis.h"
 #include "io/bvh/detail/bvh_euler.h"
 #include "io/bvh/detail/bvh_number.h"
+#include "io/common/sha256_stream.h"
 #include "io/common/text_file.h"
 
 namespace motionmill::io {
@@ -215,6 +218,11 @@ class BvhParser {
   std::vector<Vec3> slot_translations_;  // [F * num_position_slots_]
   std::vector<std::uint8_t> animated_;
   long long frames_read_ = 0;
+  // options_.hash_sha256: the serial row loop feeds hash_ every eight numbers (through
+  // in_step_hash_, null for the parallel path's tasks); a parallel parse hashes beside it.
+  std::optional<detail::Sha256Stream> hash_;
+  detail::Sha256Stream* in_step_hash_ = nullptr;
+  std::string sha256_;
 };
 
 Result<double> BvhParser::parse_number_token(const Token& t, const std::string& what, const std::string& joint) {
@@ -613,6 +621,7 @@ Status BvhParser::read_one_row(long long frame, long long line, const char*& p, 
       p = tok_end;
     }
     row[k++] = v;
+    if ((k & 7) == 0 && in_step_hash_ != nullptr) in_step_hash_->advance_to(p);
   }
   if (k == 0 && expected > 0) {
     out_got_row = false;
@@ -932,9 +941,20 @@ Status BvhParser::parse_rows() {
   const char* const end = text_.data() + text_.size();
   const auto remaining = static_cast<long long>(end - p);
   if (num_values_ > 0 && num_frames_ > 0 && remaining >= options_.parallel_min_bytes) {
+    // The hash cannot be parallel (a fifth of a 200k-frame clip's read stage at 2 threads):
+    // it runs as a task beside the parallel parse (at one thread, after it).
+    tbb::task_group hashing;
+    if (options_.hash_sha256) hashing.run([&] { sha256_ = detail::Sha256Stream(text_).finish(); });
     bool done = false;
-    MOTIONMILL_RETURN_IF_ERROR(parse_rows_parallel(p, end, done));
+    Status st = parse_rows_parallel(p, end, done);
+    hashing.wait();
+    MOTIONMILL_RETURN_IF_ERROR(std::move(st));
     if (done) return {};
+  }
+  if (options_.hash_sha256 && sha256_.empty()) {
+    hash_.emplace(text_);
+    hash_->catch_up_to(p);  // the header
+    in_step_hash_ = &*hash_;
   }
   FrameScratch scratch = make_scratch();
   // Never reserve more frames than the remaining bytes can hold (>= 2 bytes per value, >= 1 per line).
@@ -1030,8 +1050,10 @@ Result<BvhData> BvhParser::run() {
   if (!first.ok()) return std::move(first).take_status().with_file(path_);
 
   MOTIONMILL_RETURN_IF_ERROR(parse_rows());
+  if (hash_) sha256_ = hash_->finish();
 
   BvhData out;
+  out.sha256 = std::move(sha256_);
   out.frame_time = frame_time_;
   out.channels = std::move(channels_);
   out.warnings = std::move(warnings_);

@@ -79,6 +79,9 @@ struct BvhReadOptions {
   // line-aligned chunks; same Motion bits and same error messages as the serial path, which
   // smaller blocks take: below ~4 MB the thread start-up is not worth it).
   long long parallel_min_bytes = 4LL << 20;
+  // Also hash the whole text (BvhData::sha256), in step with the serial parse of its rows
+  // (io/common/sha256_stream.h) or beside a parallel one. The parse is the same either way.
+  bool hash_sha256 = false;
 };
 
 struct BvhData {
@@ -88,6 +91,7 @@ struct BvhData {
   double frame_time = 0;                   // seconds, exactly as written
   std::vector<std::string> warnings;       // "path:line: warning: ..."
   UpAxisGuess up;                          // the guess the skeleton's up axis was set from
+  std::string sha256;                      // of the whole text (hash_sha256), 64 hex digits
 };
 
 // `path_for_messages` names the text in messages (and gives the skeleton name: its stem).

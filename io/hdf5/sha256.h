@@ -3,7 +3,9 @@
 // source_sha256 attribute of archived clips (which exact file a clip came from).
 // Computed by OpenSSL's libcrypto, which uses the CPU's SHA extensions where present
 // (~2 GB/s here, against ~0.2 GB/s for a portable C++ loop that took 10% of a run).
-// Thread-safe. Returns an empty string only if libcrypto itself fails (out of memory).
+// BVH files are hashed by their reader instead, in step with the parse
+// (io/common/sha256_stream.h, the same digest). Thread-safe. Returns an empty string only
+// if libcrypto itself fails (out of memory).
 
 #include <string>
 #include <string_view>

@@ -3,8 +3,6 @@
 #include <filesystem>
 #include <map>
 
-#include <tbb/task_group.h>
-
 #include "engine/motion/world_turn.h"
 #include "io/bvh/bvh_reader.h"
 #include "io/common/text_file.h"
@@ -100,17 +98,10 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
   clip.length_unit = options_.length_unit;
   const std::string ext = lower_extension(task.source);
   if (ext == ".bvh") {
-    // A file long enough for a parallel parse is hashed by a task beside it (the hash
-    // cannot be parallel: a fifth of a 200k-frame clip's read stage at 2 threads). At one
-    // thread the two run one after the other; the values are the same either way.
-    tbb::task_group hashing;
-    const auto hash = [&] { clip.source_sha256 = sha256_hex(bytes); };
-    if (static_cast<long long>(bytes.size()) >= BvhReadOptions{}.parallel_min_bytes)
-      hashing.run(hash);
-    else
-      hash();
-    Result<BvhData> bvh = parse_bvh(bytes, task.source);
-    hashing.wait();
+    // The reader hashes the file as it parses it (source_sha256).
+    BvhReadOptions read;
+    read.hash_sha256 = true;
+    Result<BvhData> bvh = parse_bvh(bytes, task.source, read);
     if (!bvh.ok()) return std::move(bvh).take_status();
     if (bvh->motion.num_frames() == 0) {
       // A hierarchy-only file is a valid target body (--target-bvh), not a clip to retarget.
@@ -118,6 +109,7 @@ Result<LoadedClip> FileClipSource::load(const ClipTask& task) const {
       ctx.file = task.source;
       return Status(ErrorCode::kParse, "no frames (\"Frames: 0\"): nothing to retarget", std::move(ctx));
     }
+    clip.source_sha256 = std::move(bvh->sha256);
     clip.skeleton = std::move(bvh->skeleton);
     clip.motion = std::move(bvh->motion);
     clip.warnings = std::move(bvh->warnings);

@@ -7,6 +7,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include "io/common/isolated_call.h"
 #include "io/hdf5/chunk_codec.h"
@@ -536,16 +537,37 @@ Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const Ro
 }
 
 // Level 0: each chunk handed to H5Dwrite_chunk as it is. H5Dwrite would copy every chunk
-// through the chunk cache, zeroing it first (a third of a plain clip's write).
+// through the chunk cache, zeroing it first (a third of a plain clip's write). Double
+// buffered: a task makes chunk i + 1 (the float conversion, a quarter of the stage) while
+// this thread writes chunk i, so that at two threads a long clip's conversion leaves the
+// write, which is serial (one thread per file). Two buffers of ~0.5 MiB stay in L2 for the
+// kernel's copy.
 Status write_raw_chunks(hid_t ds, std::span<const hsize_t> dims, const RowFill& fill, const Where& where) {
   const ChunkGrid grid(dims);
   std::vector<hsize_t> offset(dims.size(), 0);
-  std::vector<float> buffer;
+  std::vector<float> buffers[2];
+  const auto make = [&](size_t i) -> Status {
+    // No exception may leave a tbb task: out of memory becomes a Status.
+    try {
+      grid.make(i, fill, buffers[i % 2]);
+    } catch (const std::bad_alloc&) {
+      return archive_error(ErrorCode::kInternal, where, "out of memory while writing chunk " + std::to_string(i));
+    }
+    return {};
+  };
+  Status made = make(0);
+  tbb::task_group next;
   for (size_t i = 0; i < grid.num_chunks; ++i) {
-    const std::span<const float> chunk = grid.make(i, fill, buffer);
+    MOTIONMILL_RETURN_IF_ERROR(std::move(made));
+    Status made_next;
+    if (i + 1 < grid.num_chunks) next.run([&, i] { made_next = make(i + 1); });
     offset[0] = static_cast<hsize_t>(i) * grid.rows;
-    if (H5Dwrite_chunk(ds, H5P_DEFAULT, 0, offset.data(), chunk.size_bytes(), chunk.data()) < 0)
-      return hdf5_error(where, "cannot write chunk " + std::to_string(i));
+    const std::vector<float>& chunk = buffers[i % 2];
+    const bool wrote =
+        H5Dwrite_chunk(ds, H5P_DEFAULT, 0, offset.data(), chunk.size() * sizeof(float), chunk.data()) >= 0;
+    next.wait();
+    if (!wrote) return hdf5_error(where, "cannot write chunk " + std::to_string(i));
+    made = std::move(made_next);
   }
   return {};
 }

@@ -2,10 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <set>
 
-#include "engine/math/so3.h"
 
 namespace motionmill {
 
@@ -37,16 +35,15 @@ double max_acceleration(const Poses& p, long long frames, JointIndex j) {
 }  // namespace
 
 Result<ConstraintMetrics> measure_constraints(const ConstraintMetricsInput& in) {
-  if (in.target == nullptr || in.constraints == nullptr || in.transfer == nullptr || in.refined == nullptr ||
+  if (in.target == nullptr || in.constraints == nullptr || in.refined == nullptr ||
       in.transfer_poses == nullptr || in.refined_poses == nullptr)
     return error(ErrorCode::kInvalidArgument, "measure_constraints: an input is null");
   const ClipConstraints& cc = *in.constraints;
   const long long frames = cc.num_frames();
   const int nj = in.target->num_joints();
   const size_t need = static_cast<size_t>(frames) * static_cast<size_t>(nj);
-  if (in.transfer->num_frames() != frames || in.refined->num_frames() != frames ||
-      in.transfer->num_joints != nj || in.refined->num_joints != nj)
-    return error(ErrorCode::kInvalidArgument, "measure_constraints: motions must have " + std::to_string(frames) +
+  if (in.refined->num_frames() != frames || in.refined->num_joints != nj)
+    return error(ErrorCode::kInvalidArgument, "measure_constraints: the motion must have " + std::to_string(frames) +
                                                   " frames (constraints) and " + std::to_string(nj) + " joints");
   if (in.transfer_poses->positions.size() != need || in.refined_poses->positions.size() != need)
     return error(ErrorCode::kInvalidArgument,
@@ -76,18 +73,11 @@ Result<ConstraintMetrics> measure_constraints(const ConstraintMetricsInput& in) 
       by_type[ti] = std::max(by_type[ti], t.ramp >= 1.0 ? e : 0.0);
       if (t.ramp >= 1.0) m.max_residual = std::max(m.max_residual, e);
     }
-    for (JointIndex j = 0; j < nj; ++j) {
-      // Most joints are not variables of the solve and keep their rotation exactly; their
-      // angle is exactly 0 anyway (a* a has a zero vector part in floating point).
-      const Quat& a = in.transfer->rotation(f, j);
-      const Quat& b = in.refined->rotation(f, j);
-      const double deg = a.coeffs() == b.coeffs() ? 0.0 : angle_between(a, b) * 180.0 / std::numbers::pi;
-      deviation_sum += deg;
-      ++deviation_count;
-      m.max_deviation_deg = std::max(m.max_deviation_deg, deg);
-    }
+    deviation_count += nj;
     if (!in.reports.empty()) {
       const SolveReport& r = in.reports[static_cast<size_t>(f)];
+      deviation_sum += r.deviation_sum_deg;
+      m.max_deviation_deg = std::max(m.max_deviation_deg, r.max_deviation_deg);
       iteration_sum += r.iterations;
       m.max_iterations = std::max(m.max_iterations, r.iterations);
       m.non_converged_frames += r.converged ? 0 : 1;

@@ -4,7 +4,8 @@
 //   max_residual            worst |e| over full-weight terms (ramp = 1) of every frame,
 //                           at the refined pose; also per constraint type ("touch", ...)
 //   mean/max_deviation_deg  angle between refined and transferred local rotations, over
-//                           every joint of every constrained frame (frames with terms)
+//                           every joint of every constrained frame (frames with terms),
+//                           from the reports (SolveReport::deviation_sum_deg; 0 without)
 //   foot_skate_before/after mean horizontal displacement per frame (units / frame) of
 //                           planted joints inside their plant spans, transfer vs refined
 //   max_floor_penetration   worst depth below a floor constraint's level (floor + rest
@@ -44,8 +45,7 @@ struct ConstraintMetrics {
 struct ConstraintMetricsInput {
   const Skeleton* target = nullptr;
   const ClipConstraints* constraints = nullptr;
-  const Motion* transfer = nullptr;   // before refinement
-  const Motion* refined = nullptr;    // after
+  const Motion* refined = nullptr;  // after refinement
   const Poses* transfer_poses = nullptr;
   const Poses* refined_poses = nullptr;
   std::span<const SolveReport> reports;  // [F] or empty

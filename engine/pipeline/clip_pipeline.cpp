@@ -396,7 +396,6 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
   std::vector<SolveReport> reports;
   Poses final_poses;
   if (!constraints.empty()) {
-    const Motion transfer_motion = out.motion;  // kept for the metrics (before vs after)
     t0 = Clock::now();
     const RootMap root_map = make_root_map(plan, ground);
     LargeVector<Vec3> mapped_reference(reference_poses->positions.size());
@@ -430,7 +429,6 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
     ConstraintMetricsInput in;
     in.target = &target;
     in.constraints = &*clip_constraints;
-    in.transfer = &transfer_motion;
     in.refined = &out.motion;
     in.transfer_poses = &*unconstrained;
     in.refined_poses = &*refined;

@@ -6,8 +6,10 @@
 
 #include <algorithm>
 #include <mutex>
+#include <numbers>
 #include <string>
 
+#include "engine/math/so3.h"
 #include "engine/solver/solve_frame.h"
 
 namespace motionmill {
@@ -48,7 +50,14 @@ Status refine_chunk(const Skeleton& target, const ClipConstraints& constraints, 
       changed = report.iterations > 0;
     }
     if (changed) {
-      for (size_t k = 0; k < nj; ++k) cs.correction[k] = cs.input[k].conjugate() * rot[k];
+      for (size_t k = 0; k < nj; ++k) {
+        cs.correction[k] = cs.input[k].conjugate() * rot[k];
+        // Most joints are not variables of the solve and keep their rotation exactly.
+        if (cs.input[k].coeffs() == rot[k].coeffs()) continue;
+        const double deg = angle_between(cs.input[k], rot[k]) * 180.0 / std::numbers::pi;
+        report.deviation_sum_deg += deg;
+        report.max_deviation_deg = std::max(report.max_deviation_deg, deg);
+      }
     }
     warm = changed;
     if (!out_reports.empty()) out_reports[static_cast<size_t>(f)] = report;

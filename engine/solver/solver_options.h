@@ -38,6 +38,12 @@ struct SolveReport {
   double final_cost = 0;     // E at the result (true residuals, no multiplier shift)
   double max_residual = 0;   // largest |e_c| at the result (length units)
   bool converged = false;
+  // Filled by refine_clip: the angles (degrees) between each joint's local rotation as it
+  // came in (the transfer's) and as solved, summed in joint order and the largest; 0 on a
+  // frame the solve left as it was. The same angle_between the metrics used to take from
+  // a copy of the whole transferred motion: here the two rotations are in cache.
+  double deviation_sum_deg = 0;
+  double max_deviation_deg = 0;
 };
 
 }  // namespace motionmill

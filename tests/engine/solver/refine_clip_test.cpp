@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <iostream>
+#include <numbers>
 #include <numeric>
 
 #include <tbb/task_arena.h>
@@ -101,8 +102,7 @@ TEST(RefineClip, HardTouchHoldsItsDistanceAndFramesOutsideRampsKeepTheTransfer) 
   }
   // Ramp frames move, but less than the span's frames.
   EXPECT_FALSE(same_bits(refined, clip.motion, 16));
-  Result<ConstraintMetrics> m = measure_constraints({&clip.skeleton, &clip.constraints, &clip.motion, &refined,
-                                                     &clip.poses, &after, reports});
+  Result<ConstraintMetrics> m = measure_constraints({&clip.skeleton, &clip.constraints, &refined, &clip.poses, &after, reports});
   ASSERT_TRUE(m.ok()) << m.status().to_string();
   std::cout << "touch: max residual " << m->max_residual << ", mean deviation " << m->mean_deviation_deg
             << " deg, jitter ratio " << m->jitter_ratio << ", mean iterations " << m->mean_iterations << "\n";
@@ -110,6 +110,27 @@ TEST(RefineClip, HardTouchHoldsItsDistanceAndFramesOutsideRampsKeepTheTransfer) 
   EXPECT_EQ(m->constrained_frames, 21);
   EXPECT_EQ(m->non_converged_frames, 0);
   EXPECT_LT(m->jitter_ratio, 20.0);
+  // The reports' deviations: each joint's angle between its transferred and its solved
+  // rotation, in joint order; the metrics' mean is over every joint of the 21 frames.
+  double sum_all = 0, max_all = 0;
+  for (long long f = 0; f < 60; ++f) {
+    double sum = 0, largest = 0;
+    for (JointIndex j = 0; j < clip.skeleton.num_joints(); ++j) {
+      const Quat& a = clip.motion.rotation(f, j);
+      const Quat& b = refined.rotation(f, j);
+      if (a.coeffs() == b.coeffs()) continue;
+      const double deg = angle_between(a, b) * 180.0 / std::numbers::pi;
+      sum += deg;
+      largest = std::max(largest, deg);
+    }
+    EXPECT_EQ(reports[static_cast<size_t>(f)].deviation_sum_deg, sum) << "frame " << f;
+    EXPECT_EQ(reports[static_cast<size_t>(f)].max_deviation_deg, largest) << "frame " << f;
+    sum_all += sum;
+    max_all = std::max(max_all, largest);
+  }
+  EXPECT_GT(max_all, 1.0);
+  EXPECT_EQ(m->max_deviation_deg, max_all);
+  EXPECT_NEAR(m->mean_deviation_deg, sum_all / (21.0 * clip.skeleton.num_joints()), 1e-12 * sum_all);
 }
 
 TEST(RefineClip, SoftTouchErrorShrinksAsLambdaGrows) {

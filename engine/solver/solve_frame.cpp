@@ -229,6 +229,8 @@ struct SolveFrameAccess {
                           std::span<Quat> local_rotations, Vec3& root_translation,
                           std::span<const Vec3> local_translations, SolveWorkspace& ws, SolveReport& out_report,
                           std::span<const Quat> start_rotations);
+  static void group_terms(const Skeleton& s, std::span<const FrameTerm> terms, bool shared_root,
+                          SolveWorkspace& ws);
 
   const Skeleton& s;
   std::span<const FrameTerm> terms;
@@ -784,63 +786,74 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
   if (options.solve_root_translation) root_translation = p.t_cur;
 }
 
-namespace {
-
 // Term groups that share no variable and where no term hangs below another group's
 // variable (union-find over the joints each term may rotate and the joints above it):
 // the objective is a sum over groups, so each is its own smaller problem with its own
 // convergence (one foot's plant does not keep iterating because the other creeps).
-// Writes the terms grouped into `grouped` and each group's end into `group_end`.
-void group_terms(const Skeleton& s, std::span<const FrameTerm> terms, bool shared_root,
-                 std::vector<FrameTerm>& grouped, std::vector<int>& group_end, std::vector<int>& owner,
-                 std::vector<int>& leader) {
+// Writes the terms grouped into ws.grouped_ and each group's end into ws.group_end_. The
+// grouping depends only on each term's joint and chain root (and the skeleton): when those
+// are the previous frame's, its order is reused (the union-find was a tenth of a contacts
+// job's solve).
+void SolveFrameAccess::group_terms(const Skeleton& s, std::span<const FrameTerm> terms, bool shared_root,
+                                   SolveWorkspace& ws) {
   const int n = static_cast<int>(terms.size());
-  leader.resize(static_cast<size_t>(n));
-  auto find = [&](int i) {  // with path halving
-    while (leader[static_cast<size_t>(i)] != i) {
-      int& up = leader[static_cast<size_t>(i)];
-      up = leader[static_cast<size_t>(up)];
-      i = up;
-    }
-    return i;
-  };
-  auto unite = [&](int i, int j) {
-    const int a = find(i), b = find(j);
-    leader[static_cast<size_t>(std::max(a, b))] = std::min(a, b);
-  };
-  std::fill(owner.begin(), owner.end(), -1);
-  for (int i = 0; i < n; ++i) {  // terms that may turn the same joint
-    leader[static_cast<size_t>(i)] = shared_root ? 0 : i;  // the root translation joins every term
-    const FrameTerm& t = terms[static_cast<size_t>(i)];
-    for (JointIndex k = s.parent(t.joint); k != kNoParent; k = s.parent(k)) {
-      int& o = owner[static_cast<size_t>(k)];
-      if (o < 0) {
-        o = i;
-      } else {
-        unite(i, o);
+  std::vector<std::pair<JointIndex, JointIndex>>& key = ws.grouping_key_;
+  bool same = ws.grouping_skeleton_ == &s && ws.grouping_shared_root_ == shared_root && key.size() == terms.size();
+  for (size_t i = 0; same && i < terms.size(); ++i) same = key[i] == std::pair(terms[i].joint, terms[i].chain_root);
+  if (!same) {
+    std::vector<int>& leader = ws.leader_;
+    std::vector<int>& owner = ws.owner_;
+    leader.resize(static_cast<size_t>(n));
+    auto find = [&](int i) {  // with path halving
+      while (leader[static_cast<size_t>(i)] != i) {
+        int& up = leader[static_cast<size_t>(i)];
+        up = leader[static_cast<size_t>(up)];
+        i = up;
       }
-      if (k == t.chain_root) break;
+      return i;
+    };
+    auto unite = [&](int i, int j) {
+      const int a = find(i), b = find(j);
+      leader[static_cast<size_t>(std::max(a, b))] = std::min(a, b);
+    };
+    std::fill(owner.begin(), owner.end(), -1);
+    for (int i = 0; i < n; ++i) {  // terms that may turn the same joint
+      leader[static_cast<size_t>(i)] = shared_root ? 0 : i;  // the root translation joins every term
+      const FrameTerm& t = terms[static_cast<size_t>(i)];
+      for (JointIndex k = s.parent(t.joint); k != kNoParent; k = s.parent(k)) {
+        int& o = owner[static_cast<size_t>(k)];
+        if (o < 0) {
+          o = i;
+        } else {
+          unite(i, o);
+        }
+        if (k == t.chain_root) break;
+      }
     }
-  }
-  // A term whose joint hangs below another term's variable moves with it (a foot held by its
-  // leg alone still swings when a hand's chain turns the hips): one problem.
-  for (int i = 0; i < n; ++i) {
-    for (JointIndex k = s.parent(terms[static_cast<size_t>(i)].joint); k != kNoParent; k = s.parent(k)) {
-      const int o = owner[static_cast<size_t>(k)];
-      if (o >= 0) unite(i, o);
+    // A term whose joint hangs below another term's variable moves with it (a foot held by
+    // its leg alone still swings when a hand's chain turns the hips): one problem.
+    for (int i = 0; i < n; ++i) {
+      for (JointIndex k = s.parent(terms[static_cast<size_t>(i)].joint); k != kNoParent; k = s.parent(k)) {
+        const int o = owner[static_cast<size_t>(k)];
+        if (o >= 0) unite(i, o);
+      }
     }
+    ws.group_order_.clear();
+    ws.group_end_.clear();
+    for (int g = 0; g < n; ++g) {  // groups in order of their first term, terms in input order
+      if (find(g) != g) continue;
+      for (int i = g; i < n; ++i)
+        if (find(i) == g) ws.group_order_.push_back(i);
+      ws.group_end_.push_back(static_cast<int>(ws.group_order_.size()));
+    }
+    key.clear();
+    for (const FrameTerm& t : terms) key.emplace_back(t.joint, t.chain_root);
+    ws.grouping_skeleton_ = &s;
+    ws.grouping_shared_root_ = shared_root;
   }
-  grouped.clear();
-  group_end.clear();
-  for (int g = 0; g < n; ++g) {  // groups in order of their first term, terms in input order
-    if (find(g) != g) continue;
-    for (int i = g; i < n; ++i)
-      if (find(i) == g) grouped.push_back(terms[static_cast<size_t>(i)]);
-    group_end.push_back(static_cast<int>(grouped.size()));
-  }
+  ws.grouped_.clear();
+  for (const int i : ws.group_order_) ws.grouped_.push_back(terms[static_cast<size_t>(i)]);
 }
-
-}  // namespace
 
 Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, const SolverOptions& options,
                    std::span<Quat> local_rotations, Vec3& root_translation,
@@ -854,8 +867,7 @@ Status solve_frame(const Skeleton& skeleton, std::span<const FrameTerm> terms, c
                                                   std::to_string(local_rotations.size()) + " (joints)");
   out_report.converged = true;
   if (terms.empty()) return {};
-  group_terms(skeleton, terms, options.solve_root_translation, ws.grouped_, ws.group_end_, ws.owner_,
-              ws.leader_);
+  SolveFrameAccess::group_terms(skeleton, terms, options.solve_root_translation, ws);
   // The pose of the joints on the terms' paths to the root, the only ones any group reads
   // (its variables, constrained joints and their parents); a third of a 31-joint body for
   // two planted feet. ws.moving_ is each group's own list again below.

@@ -72,6 +72,13 @@ class SolveWorkspace {
   std::vector<double> live_jac_;   // scratch of the step
   std::vector<FrameTerm> grouped_;       // the frame's terms, grouped by shared variables
   std::vector<int> group_end_, owner_, leader_;
+  // The last grouping, reused while a frame's terms have the same joints and chain roots in
+  // the same order on the same skeleton (consecutive frames of a clip mostly do): the
+  // term index of each grouped_ entry, and what it was made for.
+  std::vector<int> group_order_;
+  std::vector<std::pair<JointIndex, JointIndex>> grouping_key_;
+  const Skeleton* grouping_skeleton_ = nullptr;
+  bool grouping_shared_root_ = false;
   std::vector<Mat3> a_inv_;      // (J_p^T J_p + mu I)^-1 per active joint
   std::vector<Mat3> prior_jac_;  // J_p per active joint
   Eigen::VectorXd e_, shift_, r_, g_, a_, step_, y_, prior_r_;

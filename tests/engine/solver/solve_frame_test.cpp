@@ -289,6 +289,38 @@ TEST(SolveFrame, TermsThatShareNoJointAreSolvedAsSeparateProblems) {
   EXPECT_GT(angle_between(joint[0], Quat::Identity()), 1e-4);
 }
 
+// The workspace keeps the last frame's grouping while the terms' joints and chain roots
+// repeat (frames of a clip): a workspace reused over term sets that change, repeat with
+// other targets, or differ only in a chain root gives the bits of a fresh one every time.
+TEST(SolveFrame, AReusedWorkspaceGivesTheBitsOfAFreshOne) {
+  const Skeleton s = two_legs();
+  std::vector<Quat> input(7, Quat::Identity());
+  input[2] = so3_exp(Vec3(0.4, 0, 0));
+  input[5] = so3_exp(Vec3(0.2, 0, 0.1));
+  FrameTerm left = point_term(3, Vec3(0.2, 0.25, 0.3), 1000), right = point_term(6, Vec3(-0.15, 0.2, -0.2), 1000);
+  left.chain_root = 1;
+  right.chain_root = 4;
+  FrameTerm left_moved = left, right_free = right;
+  left_moved.target = Vec3(0.15, 0.3, 0.25);
+  right_free.chain_root = kNoParent;  // may turn the hips: one group with the left foot
+  const std::vector<std::vector<FrameTerm>> frames = {
+      {left, right}, {left_moved, right}, {left, right_free}, {right}, {left, right}, {right_free, left_moved}};
+  SolverOptions opt;
+  SolveWorkspace reused(s, 6);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    SCOPED_TRACE(i);
+    std::vector<Quat> a = input, b = input;
+    Vec3 root_a(0, 1, 0), root_b(0, 1, 0);
+    SolveReport ra, rb;
+    ASSERT_TRUE(solve_frame(s, frames[i], opt, a, root_a, {}, reused, ra).ok());
+    SolveWorkspace fresh(s, 6);
+    ASSERT_TRUE(solve_frame(s, frames[i], opt, b, root_b, {}, fresh, rb).ok());
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(Quat)), 0);
+    EXPECT_EQ(ra.iterations, rb.iterations);
+    EXPECT_EQ(ra.final_cost, rb.final_cost);
+  }
+}
+
 TEST(SolveFrame, ATermBelowAnotherTermsVariableIsSolvedWithIt) {
   // The left foot's chain stops at its hip, but the right foot's may turn the hips (the
   // root), which carry the left leg: solving the left foot first and then turning the hips

@@ -541,11 +541,15 @@ Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const Ro
 // buffered: a task makes chunk i + 1 (the float conversion, a quarter of the stage) while
 // this thread writes chunk i, so that at two threads a long clip's conversion leaves the
 // write, which is serial (one thread per file). Two buffers of ~0.5 MiB stay in L2 for the
-// kernel's copy.
+// kernel's copy; they are the writer thread's, kept from dataset to dataset (fresh ones
+// were zeroed by resize first: 1% of a contacts job).
 Status write_raw_chunks(hid_t ds, std::span<const hsize_t> dims, const RowFill& fill, const Where& where) {
   const ChunkGrid grid(dims);
   std::vector<hsize_t> offset(dims.size(), 0);
-  std::vector<float> buffers[2];
+  thread_local std::vector<float> writer_buffers[2];
+  // The tasks below must fill this thread's buffers: by name, a thread_local is the
+  // instance of the thread that runs the code.
+  std::vector<float>* const buffers = writer_buffers;
   const auto make = [&](size_t i) -> Status {
     // No exception may leave a tbb task: out of memory becomes a Status.
     try {

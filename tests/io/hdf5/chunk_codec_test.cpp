@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 #include <zlib.h>
 
 #include <cmath>
@@ -395,13 +396,47 @@ TEST(ChunkCodec, ArchiveReadThroughPlainHdf5EqualsInputAndDeclaresShuffleDeflate
   }
 }
 
+// Level 0 makes chunk i + 1 on a task while the writer thread stores chunk i, in buffers
+// the writer thread keeps from dataset to dataset: datasets of several widths written
+// one after another on four threads each read back exactly (a task filling its own
+// thread's buffers instead would leave stale or zero chunks).
+TEST(ChunkCodec, UncompressedDatasetsWrittenOnSeveralThreadsReadBackExactly) {
+  ScratchDir dir;
+  const std::string path = dir.path("raw_threads.h5");
+  constexpr hsize_t kRows = 5000;
+  const hsize_t widths[] = {124, 3, 93, 124, 7};
+  std::vector<std::vector<float>> values;
+  for (size_t d = 0; d < std::size(widths); ++d) values.push_back(wave(kRows * widths[d], 31 + d));
+  {
+    H5Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Kind::kFile);
+    ASSERT_TRUE(file.valid());
+    tbb::task_arena arena(4);
+    arena.execute([&] {
+      for (size_t d = 0; d < std::size(widths); ++d) {
+        const hsize_t dims[2] = {kRows, widths[d]};
+        const std::string name = "d" + std::to_string(d);
+        const Status st = h5::write_f32(file.get(), name, dims, values[d].data(), 0, {path, "/" + name});
+        ASSERT_TRUE(st.ok()) << st.to_string();
+      }
+    });
+  }
+  H5Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Kind::kFile);
+  for (size_t d = 0; d < std::size(widths); ++d) {
+    H5Handle ds(H5Dopen2(file.get(), ("d" + std::to_string(d)).c_str(), H5P_DEFAULT), H5Kind::kDataset);
+    ASSERT_TRUE(ds.valid());
+    std::vector<float> back(values[d].size(), -7.0f);
+    ASSERT_GE(H5Dread(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, back.data()), 0);
+    EXPECT_EQ(back, values[d]) << "dataset " << d;
+  }
+}
+
 TEST(ChunkCodec, StoredChunksDoNotDependOnTheThreadCount) {
   ScratchDir dir;
   const Skeleton skeleton = make_archive_skeleton();
   constexpr long long kFrames = 5000;
   const ClipRecord clip = make_full_clip("walk", skeleton, 5, kFrames);
-  // Level 1 (the fast setting) and a middle level.
-  for (const int level : {1, 4}) {
+  // Uncompressed, level 1 (the fast setting) and a middle level.
+  for (const int level : {0, 1, 4}) {
     SCOPED_TRACE("level " + std::to_string(level));
     const std::string one = dir.path("one" + std::to_string(level) + ".h5");
     const std::string many = dir.path("many" + std::to_string(level) + ".h5");

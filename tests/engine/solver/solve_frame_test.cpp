@@ -254,17 +254,32 @@ Skeleton two_legs() {
   return std::move(build_skeleton(d)).value();
 }
 
+// Both knees bent and one pin per foot, each limited to its own leg (chain roots at the
+// hips' children).
+struct LegPins {
+  std::vector<Quat> input;
+  FrameTerm left, right;
+};
+LegPins leg_pins() {
+  LegPins p;
+  p.input.assign(7, Quat::Identity());
+  p.input[2] = so3_exp(Vec3(0.4, 0, 0));
+  p.input[5] = so3_exp(Vec3(0.2, 0, 0.1));
+  p.left = point_term(3, Vec3(0.2, 0.25, 0.3), 1000);
+  p.right = point_term(6, Vec3(-0.15, 0.2, -0.2), 1000);
+  p.left.chain_root = 1;
+  p.right.chain_root = 4;
+  return p;
+}
+
 TEST(SolveFrame, TermsThatShareNoJointAreSolvedAsSeparateProblems) {
   // One pin per leg, each limited to its leg: the frame's objective is a sum of two
   // independent problems, so solving both terms together must give exactly what solving
   // each alone gives, and the report's iterations are those of the slower one.
   const Skeleton s = two_legs();
-  std::vector<Quat> input(7, Quat::Identity());
-  input[2] = so3_exp(Vec3(0.4, 0, 0));
-  input[5] = so3_exp(Vec3(0.2, 0, 0.1));
-  FrameTerm left = point_term(3, Vec3(0.2, 0.25, 0.3), 1000), right = point_term(6, Vec3(-0.15, 0.2, -0.2), 1000);
-  left.chain_root = 1;
-  right.chain_root = 4;
+  const LegPins pins = leg_pins();
+  const std::vector<Quat>& input = pins.input;
+  FrameTerm left = pins.left, right = pins.right;
   const std::vector<FrameTerm> both = {left, right};
   SolverOptions opt;
   SolveWorkspace ws(s, count_rows(both));
@@ -294,12 +309,9 @@ TEST(SolveFrame, TermsThatShareNoJointAreSolvedAsSeparateProblems) {
 // other targets, or differ only in a chain root gives the bits of a fresh one every time.
 TEST(SolveFrame, AReusedWorkspaceGivesTheBitsOfAFreshOne) {
   const Skeleton s = two_legs();
-  std::vector<Quat> input(7, Quat::Identity());
-  input[2] = so3_exp(Vec3(0.4, 0, 0));
-  input[5] = so3_exp(Vec3(0.2, 0, 0.1));
-  FrameTerm left = point_term(3, Vec3(0.2, 0.25, 0.3), 1000), right = point_term(6, Vec3(-0.15, 0.2, -0.2), 1000);
-  left.chain_root = 1;
-  right.chain_root = 4;
+  const LegPins pins = leg_pins();
+  const std::vector<Quat>& input = pins.input;
+  FrameTerm left = pins.left, right = pins.right;
   FrameTerm left_moved = left, right_free = right;
   left_moved.target = Vec3(0.15, 0.3, 0.25);
   right_free.chain_root = kNoParent;  // may turn the hips: one group with the left foot

@@ -658,9 +658,20 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
     p.num_vars += 3;
     p.translation_weight = options.root_translation_weight / (ws.height_ * ws.height_);
   }
-  std::copy(local_rotations.begin(), local_rotations.end(), ws.rot_init_.begin());
-  std::copy(local_rotations.begin(), local_rotations.end(), ws.rot_cur_.begin());
-  std::copy(local_rotations.begin(), local_rotations.end(), ws.rot_trial_.begin());
+  // The iterations read and write the rotations of the moving joints only (the FK over
+  // ws.moving_, the prior and the steps over the variables, a subset): the other entries
+  // are not copied (three copies of every joint were 5% of a contacts job's solve). Builds
+  // with assertions poison them, so that a read of one shows up as NaN in the tests.
+#ifndef NDEBUG
+  const Quat poison(NAN, NAN, NAN, NAN);
+  std::fill(ws.rot_init_.begin(), ws.rot_init_.end(), poison);
+  std::fill(ws.rot_cur_.begin(), ws.rot_cur_.end(), poison);
+  std::fill(ws.rot_trial_.begin(), ws.rot_trial_.end(), poison);
+#endif
+  for (const JointIndex k : ws.moving_) {
+    const auto ku = static_cast<size_t>(k);
+    ws.rot_init_[ku] = ws.rot_cur_[ku] = ws.rot_trial_[ku] = local_rotations[ku];
+  }
   p.t_init = p.t_cur = root_translation;
   ws.shift_.head(p.rows).setZero();
   ws.jac_.topLeftCorner(p.rows, p.num_vars).setZero();  // fill_rows writes the same blocks every step

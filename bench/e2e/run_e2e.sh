@@ -26,7 +26,7 @@
 #   (d) (b) with compression = 1 (shuffle + gzip 1)
 #   (e) (b) on one clip of N / 5 frames (frame sharding inside a clip)
 # frames/s of (b)-(e) is the report's totals.frames_per_second, peak RSS its
-# totals.peak_rss_bytes (the whole process).
+# totals.peak_rss_bytes (the whole process). Every run starts after a `sync` (not timed).
 # Determinism at scale: the runs have SOURCE_DATE_EPOCH set, so each of (b)-(e) must write
 # the same archive bytes in every round and at every thread count; the script compares
 # their SHA-256 and exits 1 after the tables if any differ.
@@ -165,11 +165,16 @@ keep_best() {
 for round in $(seq 1 "$repeat"); do
   for t in $threads_list; do
     echo "== threads $t (round $round of $repeat)"
+    sync
     line="$("$parse_only" --threads "$t" "$tmp/lib")"
     echo "(a) $line"
     keep_best "a$t" "$(kv "$line" frames_per_second)" "$(kv "$line" peak_rss_bytes)"
     for run in b c d e; do
       rc=0
+      # Each run starts with the page cache written back: the archives before it (4 GB a
+      # round) left the kernel throttling this run's writes (session 19: (b)'s write stage
+      # 0.89 s at 1 thread against 0.33 s in interleaved runs of the same binary).
+      sync
       "$mm" run "$tmp/$run.toml" --threads "$t" --report "$tmp/reports/$run$t.json" --overwrite --quiet || rc=$?
       if [[ $rc -ne 0 ]]; then echo "run_e2e.sh: motionmill run ($run, $t threads) exited with $rc" >&2; exit 1; fi
       f="$(json_get "$tmp/reports/$run$t.json" frames_per_second)"

@@ -660,7 +660,7 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
   }
   // The iterations read and write the rotations of the moving joints only (the FK over
   // ws.moving_, the prior and the steps over the variables, a subset): the other entries
-  // are not copied (three copies of every joint were 5% of a contacts job's solve). Builds
+  // are not copied (three copies of every joint: 2% of a contacts job's solve). Builds
   // with assertions poison them, so that a read of one shows up as NaN in the tests.
 #ifndef NDEBUG
   const Quat poison(NAN, NAN, NAN, NAN);
@@ -803,8 +803,8 @@ void SolveFrameAccess::solve_group(const Skeleton& skeleton, std::span<const Fra
 // convergence (one foot's plant does not keep iterating because the other creeps).
 // Writes the terms grouped into ws.grouped_ and each group's end into ws.group_end_. The
 // grouping depends only on each term's joint and chain root (and the skeleton): when those
-// are the previous frame's, its order is reused (the union-find was a tenth of a contacts
-// job's solve).
+// are the previous frame's, its order is reused (the union-find on every frame was 5% of
+// a contacts job's solve).
 void SolveFrameAccess::group_terms(const Skeleton& s, std::span<const FrameTerm> terms, bool shared_root,
                                    SolveWorkspace& ws) {
   const int n = static_cast<int>(terms.size());

@@ -1,9 +1,10 @@
 #pragma once
 // SHA-256 (FIPS 180-4) of one byte string, hashed in step with its reader: the BVH parser
-// calls advance_to() every few numbers, and each call hashes at most one 64-byte block.
-// A block is ~130 cycles of one dependency chain on the SHA units; spread among the
-// parser's integer work, the out-of-order core runs the two side by side, where a separate
-// pass took ~30% of a retarget's read stage (issue 7).
+// calls advance_to() every eighth number, and each call hashes at most one 64-byte block.
+// A separate pass over the file took ~30% of a retarget's read stage (issue 7); in step,
+// about a fifth of it hides under the parse (bench_bvh_parse: BM_BvhParseHashed against
+// BM_BvhParseThenSha256). Finer steps (a quarter block every two numbers, or four rounds
+// every number) hid no more: the rounds compete with the parse for the core.
 //
 // Built with the CPU's SHA extensions (-march=native on a CPU that has them, __SHA__);
 // elsewhere advance_to() does nothing and finish() hashes the whole string with OpenSSL.

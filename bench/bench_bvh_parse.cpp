@@ -14,7 +14,7 @@
 #include "io/bvh/bvh_reader.h"
 #include "io/bvh/detail/bvh_number.h"
 #include "io/common/text_file.h"
-#include "io/hdf5/sha256.h"
+#include "io/common/sha256.h"
 
 namespace motionmill::bench {
 namespace {

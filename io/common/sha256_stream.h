@@ -16,7 +16,7 @@
 #include <string>
 #include <string_view>
 
-#include "io/hdf5/sha256.h"
+#include "io/common/sha256.h"
 
 #if defined(__SHA__) && defined(__SSE4_1__)
 #include <immintrin.h>

@@ -6,7 +6,7 @@
 #include "engine/motion/world_turn.h"
 #include "io/bvh/bvh_reader.h"
 #include "io/common/text_file.h"
-#include "io/hdf5/sha256.h"
+#include "io/common/sha256.h"
 #include "io/positions/positions.h"
 #include "io/positions/topology_columns.h"
 #include "io/positions/upright_recovery.h"

@@ -18,7 +18,10 @@ foreach(dir engine/core engine/math engine/skeleton engine/motion engine/kinemat
 endforeach()
 add_library(motionmill_bvh_fuzzlib STATIC ${fuzz_sources})
 target_include_directories(motionmill_bvh_fuzzlib PUBLIC ${MOTIONMILL_SOURCE_ROOT})
-target_link_libraries(motionmill_bvh_fuzzlib PUBLIC Eigen3::Eigen TBB::tbb motionmill_arch PRIVATE motionmill_warnings)
+# OpenSSL: io/common/sha256.cpp (the BVH reader's hash where the build has no SHA extensions,
+# as this one, built without -march=native).
+target_link_libraries(motionmill_bvh_fuzzlib PUBLIC Eigen3::Eigen TBB::tbb OpenSSL::Crypto motionmill_arch
+                      PRIVATE motionmill_warnings)
 target_compile_options(motionmill_bvh_fuzzlib PRIVATE -fsanitize=fuzzer-no-link,address,undefined -g)
 
 add_executable(bvh_fuzz bvh_fuzz.cpp)

@@ -13,7 +13,7 @@
 
 #include "io/bvh/bvh_reader.h"
 #include "io/common/text_file.h"
-#include "io/hdf5/sha256.h"
+#include "io/common/sha256.h"
 #include "tests/common/test_util.h"
 
 namespace motionmill::io {

@@ -1,4 +1,4 @@
-#include "io/hdf5/sha256.h"
+#include "io/common/sha256.h"
 
 #include <openssl/evp.h>
 

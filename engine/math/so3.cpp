@@ -38,12 +38,12 @@ Quat canonical(const Quat& q) {
   return q;
 }
 
-double angle_between(const Quat& a, const Quat& b) {
+double rotation_angle(const Quat& q) {
   // atan2 form is accurate near 0 where acos is not.
-  const Quat r = a.conjugate() * b;
-  const double s = r.vec().norm();
-  return 2.0 * std::atan2(s, std::abs(r.w()));
+  return 2.0 * std::atan2(q.vec().norm(), std::abs(q.w()));
 }
+
+double angle_between(const Quat& a, const Quat& b) { return rotation_angle(a.conjugate() * b); }
 
 SwingTwist swing_twist(const Quat& q, const Vec3& axis) {
   const Vec3 a = axis.normalized();

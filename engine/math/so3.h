@@ -26,6 +26,9 @@ Vec3 so3_log(const Quat& q);
 // q with w >= 0 (the same rotation; one representative for output and comparison).
 Quat canonical(const Quat& q);
 
+// Angle in radians of the rotation q, in [0, pi]; sign-aware (q ~ -q).
+double rotation_angle(const Quat& q);
+
 // Angle in radians of the rotation a^-1 * b, in [0, pi]; sign-aware (a ~ -a).
 double angle_between(const Quat& a, const Quat& b);
 

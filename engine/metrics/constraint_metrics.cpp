@@ -4,7 +4,6 @@
 #include <cmath>
 #include <set>
 
-
 namespace motionmill {
 
 double foot_skate(const ClipConstraints& cc, const Poses& poses) {
@@ -35,16 +34,13 @@ double max_acceleration(const Poses& p, long long frames, JointIndex j) {
 }  // namespace
 
 Result<ConstraintMetrics> measure_constraints(const ConstraintMetricsInput& in) {
-  if (in.target == nullptr || in.constraints == nullptr || in.refined == nullptr ||
-      in.transfer_poses == nullptr || in.refined_poses == nullptr)
+  if (in.target == nullptr || in.constraints == nullptr || in.transfer_poses == nullptr ||
+      in.refined_poses == nullptr)
     return error(ErrorCode::kInvalidArgument, "measure_constraints: an input is null");
   const ClipConstraints& cc = *in.constraints;
   const long long frames = cc.num_frames();
   const int nj = in.target->num_joints();
   const size_t need = static_cast<size_t>(frames) * static_cast<size_t>(nj);
-  if (in.refined->num_frames() != frames || in.refined->num_joints != nj)
-    return error(ErrorCode::kInvalidArgument, "measure_constraints: the motion must have " + std::to_string(frames) +
-                                                  " frames (constraints) and " + std::to_string(nj) + " joints");
   if (in.transfer_poses->positions.size() != need || in.refined_poses->positions.size() != need)
     return error(ErrorCode::kInvalidArgument,
                  "measure_constraints: poses must have " + std::to_string(need) + " positions (frames x joints)");

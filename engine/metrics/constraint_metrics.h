@@ -45,13 +45,12 @@ struct ConstraintMetrics {
 struct ConstraintMetricsInput {
   const Skeleton* target = nullptr;
   const ClipConstraints* constraints = nullptr;
-  const Motion* refined = nullptr;  // after refinement
   const Poses* transfer_poses = nullptr;
   const Poses* refined_poses = nullptr;
   std::span<const SolveReport> reports;  // [F] or empty
 };
 
-// Rejects null inputs and sizes that do not match (motions, poses, constraints, reports).
+// Rejects null inputs and sizes that do not match (poses, constraints, reports).
 Result<ConstraintMetrics> measure_constraints(const ConstraintMetricsInput& input);
 
 // Horizontal drift measure used for foot_skate_*: mean horizontal displacement per frame

@@ -429,7 +429,6 @@ Result<ProcessedClip> RetargetPipeline::process(LoadedClip&& clip) const {
     ConstraintMetricsInput in;
     in.target = &target;
     in.constraints = &*clip_constraints;
-    in.refined = &out.motion;
     in.transfer_poses = &*unconstrained;
     in.refined_poses = &*refined;
     in.reports = reports;

@@ -52,9 +52,10 @@ Status refine_chunk(const Skeleton& target, const ClipConstraints& constraints, 
     if (changed) {
       for (size_t k = 0; k < nj; ++k) {
         cs.correction[k] = cs.input[k].conjugate() * rot[k];
-        // Most joints are not variables of the solve and keep their rotation exactly.
+        // Most joints are not variables of the solve and keep their rotation exactly. The
+        // correction is the product angle_between(input, rot) takes the angle of.
         if (cs.input[k].coeffs() == rot[k].coeffs()) continue;
-        const double deg = angle_between(cs.input[k], rot[k]) * 180.0 / std::numbers::pi;
+        const double deg = rotation_angle(cs.correction[k]) * 180.0 / std::numbers::pi;
         report.deviation_sum_deg += deg;
         report.max_deviation_deg = std::max(report.max_deviation_deg, deg);
       }

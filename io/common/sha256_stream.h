@@ -43,10 +43,7 @@ class Sha256Stream {
   }
   // Hashes every whole block before `p`.
   void catch_up_to(const char* p) {
-    while (p - next_ >= 64) {
-      compress(reinterpret_cast<const unsigned char*>(next_));
-      next_ += 64;
-    }
+    while (p - next_ >= 64) advance_to(p);
   }
 
   // The rest of the string, its padding, and the digest.

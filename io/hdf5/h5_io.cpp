@@ -538,11 +538,11 @@ Status write_compressed_chunks(hid_t ds, std::span<const hsize_t> dims, const Ro
 
 // Level 0: each chunk handed to H5Dwrite_chunk as it is. H5Dwrite would copy every chunk
 // through the chunk cache, zeroing it first (a third of a plain clip's write). Double
-// buffered: a task makes chunk i + 1 (the float conversion, a quarter of the stage) while
-// this thread writes chunk i, so that at two threads a long clip's conversion leaves the
-// write, which is serial (one thread per file). Two buffers of ~0.5 MiB stay in L2 for the
-// kernel's copy; they are the writer thread's, kept from dataset to dataset (fresh ones
-// were zeroed by resize first: 1% of a contacts job).
+// buffered: a task makes chunk i + 1 (the float conversion: 0.04 s of a 1M-frame job's
+// 0.28 s write stage, the kernel's copy 0.16 s) while this thread writes chunk i, so that
+// at two threads a long clip's conversion leaves the write, which is serial (one thread
+// per file). Two buffers of ~0.5 MiB stay in L2 for the kernel's copy; they are the writer
+// thread's, kept from dataset to dataset (fresh ones were zeroed by resize first).
 Status write_raw_chunks(hid_t ds, std::span<const hsize_t> dims, const RowFill& fill, const Where& where) {
   const ChunkGrid grid(dims);
   std::vector<hsize_t> offset(dims.size(), 0);

@@ -99,7 +99,7 @@ TEST_F(ClapClip, DetectedClapsHoldTheReferenceHandDistanceInHardMode) {
     }
   }
   Result<ConstraintMetrics> m = measure_constraints(
-      {&c.target, &cc.value(), &refined, &c.unconstrained, &after, reports});
+      {&c.target, &cc.value(), &c.unconstrained, &after, reports});
   ASSERT_TRUE(m.ok());
   std::cout << "clap metrics: max residual " << m->max_residual << ", deviation mean " << m->mean_deviation_deg
             << " max " << m->max_deviation_deg << " deg, jitter " << m->jitter_ratio << ", iterations mean "
@@ -206,7 +206,7 @@ TEST_P(WalkFeet, PlantsRemoveSkatingWithoutPenetrationOrJitter) {
   ASSERT_TRUE(refine_clip(c.target, *cc, hard, {0, refined.num_frames()}, refined, reports).ok());
   const Poses after = compute_poses(c.target, refined);
   Result<ConstraintMetrics> m = measure_constraints(
-      {&c.target, &cc.value(), &refined, &c.unconstrained, &after, reports});
+      {&c.target, &cc.value(), &c.unconstrained, &after, reports});
   ASSERT_TRUE(m.ok()) << m.status().to_string();
   std::cout << "legs x" << GetParam() << ": " << plants << " plants, skate " << m->foot_skate_before << " -> "
             << m->foot_skate_after << ", penetration " << m->max_floor_penetration << " (height " << c.height
@@ -281,7 +281,7 @@ TEST(WalkFeetOnItsOwnBody, ContactsLeaveTheStanceLegsAlmostUnchanged) {
   const double median = largest_change[largest_change.size() / 2];
   const Poses after = compute_poses(c.target, refined);
   Result<ConstraintMetrics> m = measure_constraints(
-      {&c.target, &cc.value(), &refined, &c.unconstrained, &after, reports});
+      {&c.target, &cc.value(), &c.unconstrained, &after, reports});
   ASSERT_TRUE(m.ok()) << m.status().to_string();
   std::cout << "own body: median frame's largest joint change " << median << " degrees, skate "
             << m->foot_skate_before << " -> " << m->foot_skate_after << ", max residual " << m->max_residual << "\n";

@@ -102,7 +102,7 @@ TEST(RefineClip, HardTouchHoldsItsDistanceAndFramesOutsideRampsKeepTheTransfer) 
   }
   // Ramp frames move, but less than the span's frames.
   EXPECT_FALSE(same_bits(refined, clip.motion, 16));
-  Result<ConstraintMetrics> m = measure_constraints({&clip.skeleton, &clip.constraints, &refined, &clip.poses, &after, reports});
+  Result<ConstraintMetrics> m = measure_constraints({&clip.skeleton, &clip.constraints, &clip.poses, &after, reports});
   ASSERT_TRUE(m.ok()) << m.status().to_string();
   std::cout << "touch: max residual " << m->max_residual << ", mean deviation " << m->mean_deviation_deg
             << " deg, jitter ratio " << m->jitter_ratio << ", mean iterations " << m->mean_iterations << "\n";

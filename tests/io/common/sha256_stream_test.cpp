@@ -31,7 +31,13 @@ bool same_bytes(const V& a, const V& b) {
          (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(typename V::value_type)) == 0);
 }
 
+// Built without the SHA extensions the stream is OpenSSL's over the whole string, and these
+// tests would compare OpenSSL with itself: they skip and say so.
+#define SKIP_WITHOUT_OWN_HASH()                                                                    \
+  if (!detail::kSha256InStep) GTEST_SKIP() << "built without SHA extensions: the stream is OpenSSL's"
+
 TEST(Sha256Stream, KnownDigests) {
+  SKIP_WITHOUT_OWN_HASH();
   EXPECT_EQ(detail::Sha256Stream("").finish(), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   EXPECT_EQ(detail::Sha256Stream("abc").finish(), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   const std::string two_blocks = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
@@ -43,6 +49,7 @@ TEST(Sha256Stream, KnownDigests) {
 // Every length from 0 to 300 (the tail of 0..63 bytes, one or two padding blocks), fed as
 // a reader feeds it: advance_to at random points, some never reaching the end.
 TEST(Sha256Stream, MatchesOpenSslAtEveryLengthAndFeedPattern) {
+  SKIP_WITHOUT_OWN_HASH();
   std::mt19937 rng(7);
   for (size_t n = 0; n <= 300; ++n) {
     SCOPED_TRACE(n);

@@ -16,6 +16,7 @@
 
 #include "io/hdf5/archive_schema.h"
 #include "io/hdf5/h5_io.h"
+#include "io/hdf5/header_times.h"
 
 #ifndef MOTIONMILL_VERSION
 #define MOTIONMILL_VERSION "(version unknown)"
@@ -42,7 +43,7 @@ Status clip_error(ErrorCode code, const h5::Where& where, std::string message) {
 // The archive's `created` time: now, or SOURCE_DATE_EPOCH (whole seconds since 1970, the
 // reproducible-builds convention) when that is set, so that a rerun of a job can give a
 // byte-identical archive. A malformed value is an error, as that convention asks.
-Result<std::string> created_utc_iso8601() {
+Result<std::time_t> created_time() {
   std::time_t when = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   if (const char* epoch = std::getenv("SOURCE_DATE_EPOCH"); epoch != nullptr) {
     long long seconds = -1;
@@ -55,11 +56,15 @@ Result<std::string> created_utc_iso8601() {
                                                      std::to_string(kYear9999End) + ")");
     when = static_cast<std::time_t>(seconds);
   }
+  return when;
+}
+
+std::string utc_iso8601(std::time_t when) {
   std::tm tm{};
   gmtime_r(&when, &tm);
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return std::string(buf);
+  return buf;
 }
 
 bool file_exists(const std::string& path) {
@@ -67,17 +72,44 @@ bool file_exists(const std::string& path) {
   return fs::exists(path, ec);
 }
 
-// Superblock and object headers of HDF5 1.8 (readable by every h5py/h5dump in use; dense
-// attribute storage, so a large job_config fits) and STRONG close, so closing the file
-// closes everything in it and the rename that follows sees a finished file. A fixed 64 KiB
-// metadata cache: every clip is flushed when written, so a larger cache keeps nothing a
-// later clip needs, and it measured slower: a contacts job's 148 constraint groups per clip
-// wrote 8% faster than with 256 KiB, and about twice as fast as with 16 MiB.
+// HDF5 1.10's file format (h5py and h5dump on HDF5 >= 1.10, i.e. since 2016, read it)
+// with paged file space and a 1 MiB page buffer, and STRONG close, so closing the file
+// closes everything in it and the rename that follows sees a finished file.
+// - Pages: metadata and small datasets reach the disk a whole 16 KiB page at a time. A
+//   contacts job's 148 constraint groups per clip (a group, six attributes and a residual
+//   dataset each) took 4.3 pwrite calls a group before, 0.28 now; in a standalone program
+//   writing 29,600 such groups a group took 42 us instead of 52 (16 KiB pages measured as
+//   fast as 64 KiB ones and pad the large chunks less: the e2e library's archive grows
+//   1%, its contacts archive shrinks 5%).
+// - The superblock stays version 2 (the fapl's low bound 1.8): a version 3 superblock
+//   marks the file "open for write" until it is closed, so the partial archive of a killed
+//   job could not be opened (by h5py, or by resume) without h5clear. Objects are made in
+//   the 1.10 format (use_v110_objects): a residual of one chunk keeps its chunk's address
+//   in its layout message instead of a 2 KiB B-tree node (the groups' file 26 MB, not 88).
+// - A fixed 64 KiB metadata cache: every clip is flushed when written, so a larger cache
+//   keeps nothing a later clip needs, and it measured slower (with pages, 44 us a group
+//   with 256 KiB, 65 with 4 MiB).
+// The superblock extension that holds the page settings carries HDF5's wall-clock times;
+// close() sets them to the created time (header_times.h).
+constexpr size_t kFilePageBytes = 16 * 1024;
+constexpr size_t kPageBufferBytes = 1024 * 1024;
+
+bool use_v110_objects(hid_t file) { return H5Fset_libver_bounds(file, H5F_LIBVER_V110, H5F_LIBVER_V110) >= 0; }
+
+H5Handle file_creation_plist() {
+  H5Handle fcpl = h5::untimed_create_plist(H5P_FILE_CREATE);
+  if (!fcpl || H5Pset_file_space_strategy(fcpl.get(), H5F_FSPACE_STRATEGY_PAGE, false, 1) < 0 ||
+      H5Pset_file_space_page_size(fcpl.get(), kFilePageBytes) < 0)
+    return H5Handle();
+  return fcpl;
+}
+
 H5Handle file_access_plist() {
   H5Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Kind::kPlist);
   if (!fapl) return fapl;
-  if (H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V18) < 0 ||
-      H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG) < 0)
+  if (H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V110) < 0 ||
+      H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG) < 0 ||
+      H5Pset_page_buffer_size(fapl.get(), kPageBufferBytes, 0, 0) < 0)
     return H5Handle();
   H5AC_cache_config_t mdc;
   mdc.version = H5AC__CURR_CACHE_CONFIG_VERSION;
@@ -267,7 +299,11 @@ Result<ArchiveWriter> ArchiveWriter::create(const std::string& path, const Archi
   if (!fapl) return h5::hdf5_error(root, "cannot make a file access property list");
 
   // Before anything on disk changes: a malformed SOURCE_DATE_EPOCH stops here.
-  MOTIONMILL_ASSIGN_OR_RETURN(const std::string created, created_utc_iso8601());
+  MOTIONMILL_ASSIGN_OR_RETURN(const std::time_t created_at, created_time());
+  const std::string created = utc_iso8601(created_at);
+  // HDF5's header times are 32-bit (they end in 2106; SOURCE_DATE_EPOCH may go further).
+  writer.header_seconds_ = static_cast<std::uint32_t>(
+      std::clamp<std::time_t>(created_at, 0, std::numeric_limits<std::uint32_t>::max()));
   // With resume the new file is assembled under a scratch name and only then moved onto
   // path.partial, so a leftover partial stays intact until its clips are safely copied.
   const std::string target = options.resume ? path + ".partial.tmp" : partial;
@@ -277,10 +313,11 @@ Result<ArchiveWriter> ArchiveWriter::create(const std::string& path, const Archi
     fs::remove(partial, ec);  // overwrite: a leftover partial is discarded
     if (ec) return io_error(partial, "cannot remove leftover partial archive: " + ec.message());
   }
-  H5Handle fcpl = h5::untimed_create_plist(H5P_FILE_CREATE);
+  H5Handle fcpl = file_creation_plist();
   if (!fcpl) return h5::hdf5_error({target, "/"}, "cannot make a file creation property list");
   writer.file_ = H5Handle(H5Fcreate(target.c_str(), H5F_ACC_EXCL, fcpl.get(), fapl.get()), H5Kind::kFile);
-  if (!writer.file_) return h5::hdf5_error({target, "/"}, "cannot create archive");
+  if (!writer.file_ || !use_v110_objects(writer.file_.get()))
+    return h5::hdf5_error({target, "/"}, "cannot create archive");
   const hid_t file = writer.file_.get();
   const h5::Where troot{target, "/"};
   MOTIONMILL_RETURN_IF_ERROR(h5::write_attr_string(file, "schema", schema::kSchemaName, troot));
@@ -311,7 +348,8 @@ Result<ArchiveWriter> ArchiveWriter::create(const std::string& path, const Archi
     fs::rename(target, partial, ec);
     if (ec) return io_error(partial, "cannot move " + target + " into place: " + ec.message());
     writer.file_ = H5Handle(H5Fopen(partial.c_str(), H5F_ACC_RDWR, fapl.get()), H5Kind::kFile);
-    if (!writer.file_) return h5::hdf5_error({partial, "/"}, "cannot reopen archive");
+    if (!writer.file_ || !use_v110_objects(writer.file_.get()))
+      return h5::hdf5_error({partial, "/"}, "cannot reopen archive");
   } else if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) {
     return h5::hdf5_error(troot, "cannot flush archive");
   }
@@ -598,6 +636,7 @@ Status ArchiveWriter::close() {
   if (H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) < 0) return h5::hdf5_error(root, "cannot flush archive");
   if (file_.close() < 0) return h5::hdf5_error(root, "cannot close archive");
   closed_ = true;
+  MOTIONMILL_RETURN_IF_ERROR(set_superblock_extension_times(partial_path(), header_seconds_));
   std::error_code ec;
   fs::rename(partial_path(), path_, ec);
   if (ec) return io_error(path_, "cannot move " + partial_path() + " into place: " + ec.message());

@@ -25,6 +25,7 @@
 // Thread-safety: move-only; one thread at a time (HDF5 serial build). Nothing here is
 // called from the parallel compute stages.
 
+#include <cstdint>
 #include <map>
 #include <set>
 #include <string>
@@ -104,6 +105,7 @@ class ArchiveWriter {
   ArchiveOptions options_;
   H5Handle file_;
   bool closed_ = false;
+  std::uint32_t header_seconds_ = 0;  // the created time, for set_superblock_extension_times
   std::set<std::string> completed_;
   std::set<std::string> clips_in_file_;
   std::map<std::string, Skeleton> skeletons_;

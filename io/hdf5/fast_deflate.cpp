@@ -477,8 +477,11 @@ std::size_t fast_zlib_bound(std::size_t in_size, std::size_t segment) {
   return 2 + in_size + 6 * pieces + 4 + 8;
 }
 
-std::size_t fast_zlib_compress(std::span<const std::uint8_t> in, std::size_t segment,
-                               std::uint8_t* out) {
+// Aligned to a cache line: its match loop's speed moved by 7% with where the linker put
+// it (a level-1 job's write stage 2.56 s at a 64-byte boundary, 2.75 s at 16 bytes past
+// one, in binaries that differed only in the archive writer's file settings).
+[[gnu::aligned(64)]] std::size_t fast_zlib_compress(std::span<const std::uint8_t> in, std::size_t segment,
+                                                    std::uint8_t* out) {
   Scratch& s = thread_scratch();
   const std::uint8_t* src = in.data();
   const std::size_t size = in.size();

@@ -75,12 +75,12 @@ bool file_exists(const std::string& path) {
 // HDF5 1.10's file format (h5py and h5dump on HDF5 >= 1.10, i.e. since 2016, read it)
 // with paged file space and a 1 MiB page buffer, and STRONG close, so closing the file
 // closes everything in it and the rename that follows sees a finished file.
-// - Pages: metadata and small datasets reach the disk a whole 16 KiB page at a time. A
-//   contacts job's 148 constraint groups per clip (a group, six attributes and a residual
-//   dataset each) took 4.3 pwrite calls a group before, 0.28 now; in a standalone program
-//   writing 29,600 such groups a group took 42 us instead of 52 (16 KiB pages measured as
-//   fast as 64 KiB ones and pad the large chunks less: the e2e library's archive grows
-//   1%, its contacts archive shrinks 5%).
+// - Pages: metadata and small datasets reach the disk a whole 16 KiB page at a time. The
+//   e2e contacts job (148 constraint groups per clip: a group, six attributes and a
+//   residual dataset each) wrote in 138,102 pwrite calls before, 8,231 now; a standalone
+//   program writing 29,600 such groups took 42 us a group instead of 52. 16 KiB pages
+//   measured as fast as 64 KiB ones and pad the large chunks (which start on a page) less:
+//   the e2e library's archive grows 1% (3% compressed), its contacts archive shrinks 5%.
 // - The superblock stays version 2 (the fapl's low bound 1.8): a version 3 superblock
 //   marks the file "open for write" until it is closed, so the partial archive of a killed
 //   job could not be opened (by h5py, or by resume) without h5clear. Objects are made in

@@ -38,9 +38,14 @@ H5Handle vlen_utf8_type() {
 Status write_attr(hid_t obj, const std::string& name, hid_t type, hid_t space, const void* value,
                   const Where& where) {
   // Attributes are rewritten in place when they exist (the status of a re-marked clip).
-  if (H5Aexists(obj, name.c_str()) > 0 && H5Adelete(obj, name.c_str()) < 0)
-    return hdf5_error(where, "cannot replace attribute \"" + name + "\"");
+  // Created first and looked up only when that fails: nearly every attribute is new (a
+  // contacts job writes six on each of its 148 constraint groups per clip), and the lookup
+  // is a call into HDF5 each.
   H5Handle attr(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Kind::kAttribute);
+  if (!attr && H5Aexists(obj, name.c_str()) > 0) {
+    if (H5Adelete(obj, name.c_str()) < 0) return hdf5_error(where, "cannot replace attribute \"" + name + "\"");
+    attr = H5Handle(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Kind::kAttribute);
+  }
   if (!attr) return hdf5_error(where, "cannot create attribute \"" + name + "\"");
   if (H5Awrite(attr.get(), type, value) < 0) return hdf5_error(where, "cannot write attribute \"" + name + "\"");
   if (attr.close() < 0) return hdf5_error(where, "cannot close attribute \"" + name + "\"");
@@ -242,9 +247,17 @@ Result<H5Handle> create_group(hid_t loc, const std::string& name, const Where& w
   // Attributes stay in the object header (compact) up to kMaxCompactAttributes instead of
   // moving to dense storage after 8: HDF5 1.10.8 crashes in H5Ocopy when it copies
   // variable-length string attributes out of dense storage, and resume copies clip groups.
-  H5Handle gcpl = untimed_create_plist(H5P_GROUP_CREATE);
-  if (!gcpl || H5Pset_attr_phase_change(gcpl.get(), kMaxCompactAttributes, kMaxCompactAttributes - 1) < 0)
-    return hdf5_error(where, "cannot make a group property list");
+  // One list for the process, made at the first group: making one per group cost 2.8 us
+  // of a constraint group's 63-66 (a standalone program). HDF5 calls are serialised (the
+  // writer stage), and the list is destroyed at exit before HDF5's own atexit handler runs
+  // (registered earlier, when the library first started).
+  static const H5Handle gcpl = [] {
+    H5Handle plist = untimed_create_plist(H5P_GROUP_CREATE);
+    if (plist && H5Pset_attr_phase_change(plist.get(), kMaxCompactAttributes, kMaxCompactAttributes - 1) < 0)
+      plist = H5Handle();
+    return plist;
+  }();
+  if (!gcpl) return hdf5_error(where, "cannot make a group property list");
   H5Handle g(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Kind::kGroup);
   if (!g) return hdf5_error(where, "cannot create group");
   return g;

@@ -70,7 +70,7 @@ std::uint32_t lookup3_checksum(std::span<const std::uint8_t> bytes, std::uint32_
     a += word(k, 4), b += word(k + 4, 4), c += word(k + 8, 4);
     mix(a, b, c);
   }
-  if (n == 0) return c;  // the last block was mixed (or there was none): no final mix
+  if (n == 0) return c;  // only an empty input leaves no tail: lookup3 returns its start
   a += word(k, n);
   if (n > 4) b += word(k + 4, n - 4);
   if (n > 8) c += word(k + 8, n - 8);
@@ -129,7 +129,7 @@ Status set_superblock_extension_times(const std::string& path, std::uint32_t sec
   f.seekp(static_cast<std::streamoff>(extension));
   f.write(reinterpret_cast<const char*>(header.data()),
           static_cast<std::streamsize>(header.size()));
-  f.flush();
+  f.close();
   if (!f)
     return file_error(path, ErrorCode::kIo, "cannot write the superblock extension's header times");
   return {};

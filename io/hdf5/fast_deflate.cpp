@@ -478,8 +478,9 @@ std::size_t fast_zlib_bound(std::size_t in_size, std::size_t segment) {
 }
 
 // Aligned to a cache line: its match loop's speed moved by 7% with where the linker put
-// it (a level-1 job's write stage 2.56 s at a 64-byte boundary, 2.75 s at 16 bytes past
-// one, in binaries that differed only in the archive writer's file settings).
+// it (a level-1 job's write stage 2.54-2.57 s at a 64-byte boundary, 2.59-2.61 s at 16
+// bytes past one, 2.63 s at 32, 2.73-2.77 s at 48, in binaries that differed only in the
+// archive writer's file settings).
 [[gnu::aligned(64)]] std::size_t fast_zlib_compress(std::span<const std::uint8_t> in, std::size_t segment,
                                                     std::uint8_t* out) {
   Scratch& s = thread_scratch();

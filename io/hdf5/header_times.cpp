@@ -5,6 +5,8 @@
 #include <fstream>
 #include <vector>
 
+#include "io/common/little_endian.h"
+
 namespace motionmill::io {
 
 namespace {
@@ -32,19 +34,7 @@ void final_mix(std::uint32_t& a, std::uint32_t& b, std::uint32_t& c) {
 
 // Little-endian word of up to 4 bytes (the tail of the key is zero-padded).
 std::uint32_t word(const std::uint8_t* p, size_t n) {
-  std::uint32_t w = 0;
-  for (size_t i = 0; i < n && i < 4; ++i) w |= std::uint32_t{p[i]} << (8 * i);
-  return w;
-}
-
-std::uint64_t read_le(const std::uint8_t* p, size_t n) {
-  std::uint64_t v = 0;
-  for (size_t i = 0; i < n; ++i) v |= std::uint64_t{p[i]} << (8 * i);
-  return v;
-}
-
-void write_le32(std::uint8_t* p, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+  return static_cast<std::uint32_t>(load_le(p, std::min<size_t>(n, 4)));
 }
 
 Status file_error(const std::string& path, ErrorCode code, std::string message) {
@@ -94,7 +84,7 @@ Status set_superblock_extension_times(const std::string& path, std::uint32_t sec
   if (sb[8] < 2) return {};  // versions 0 and 1 have no extension
   if (sb[9] != 8)
     return file_error(path, ErrorCode::kUnsupported, "the HDF5 file's addresses are not 8 bytes");
-  const std::uint64_t extension = read_le(sb.data() + 20, 8);
+  const std::uint64_t extension = load_le(sb.data() + 20, 8);
   if (extension == ~std::uint64_t{0}) return {};  // no extension
 
   // Version 2 object header, chunk 0: "OHDR", version 2, flags, the four times (flag bit
@@ -111,7 +101,7 @@ Status set_superblock_extension_times(const std::string& path, std::uint32_t sec
   if (!read_at(f, extension + 6, prefix.data() + 6, size_at + size_bytes - 6))
     return file_error(path, ErrorCode::kBadStructure,
                       "the superblock extension's header is truncated");
-  const std::uint64_t messages = read_le(prefix.data() + size_at, size_bytes);
+  const std::uint64_t messages = load_le(prefix.data() + size_at, size_bytes);
   constexpr std::uint64_t kMaxHeader = 1 << 20;  // HDF5 writes a few hundred bytes here
   if (messages > kMaxHeader)
     return file_error(path, ErrorCode::kBadStructure,
@@ -121,11 +111,11 @@ Status set_superblock_extension_times(const std::string& path, std::uint32_t sec
     return file_error(path, ErrorCode::kBadStructure,
                       "the superblock extension's header is truncated");
   const size_t sealed = header.size() - 4;
-  if (lookup3_checksum({header.data(), sealed}) != read_le(header.data() + sealed, 4))
+  if (lookup3_checksum({header.data(), sealed}) != load_le(header.data() + sealed, 4))
     return file_error(path, ErrorCode::kBadStructure,
                       "the superblock extension's header checksum does not match; left unchanged");
-  for (int t = 0; t < 4; ++t) write_le32(header.data() + 6 + 4 * t, seconds);
-  write_le32(header.data() + sealed, lookup3_checksum({header.data(), sealed}));
+  for (int t = 0; t < 4; ++t) store_le32(header.data() + 6 + 4 * t, seconds);
+  store_le32(header.data() + sealed, lookup3_checksum({header.data(), sealed}));
   f.seekp(static_cast<std::streamoff>(extension));
   f.write(reinterpret_cast<const char*>(header.data()),
           static_cast<std::streamsize>(header.size()));

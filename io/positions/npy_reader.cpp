@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "io/common/little_endian.h"
 #include "io/common/text_file.h"
 #include "io/positions/positions.h"
 
@@ -74,12 +75,6 @@ class HeaderScanner {
   std::string_view s_;
   size_t pos_ = 0;
 };
-
-std::uint64_t load_le(const unsigned char* p, size_t n) {
-  std::uint64_t v = 0;
-  for (size_t i = 0; i < n; ++i) v |= static_cast<std::uint64_t>(p[i]) << (8 * i);
-  return v;
-}
 
 double load_value(const unsigned char* p, size_t item_size) {
   if (item_size == 4) {

@@ -1,7 +1,7 @@
 // Attribute writes: a new attribute is created at once, an existing one is replaced (the
 // status of a re-marked clip), also by a value of another type, and a failure names the
-// attribute. Groups made one after another share one creation list and keep their
-// attributes compact.
+// attribute. Groups made one after another (from the one shared creation list) keep
+// their attributes compact.
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
